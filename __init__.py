@@ -1,0 +1,7 @@
+"""sphfv: meshless particle finite-volume schemes in the sense of Vila and Ben Moussa.
+
+The repository root is this package; ``core``, ``plugins``, ``equations``,
+``reconstructions`` and ``timesteppers`` are its subpackages.
+"""
+
+__version__ = "0.1.0"

@@ -1,0 +1,37 @@
+"""Exceptions that reach users.
+
+``ConfigError`` is bad input: its message is one line naming what is wrong, and the CLI
+exits with status 2 on it. ``UnphysicalStateError`` is a run that left the admissible
+set; its message says where and when.
+"""
+
+from __future__ import annotations
+
+
+class SphfvError(Exception):
+    """Base class of the errors sphfv raises on purpose."""
+
+
+class ConfigError(SphfvError, ValueError):
+    """Invalid configuration, plugin name, command-line value or initial state."""
+
+
+class UnphysicalStateError(SphfvError, RuntimeError):
+    """The solution left the admissible set (NaN, non-positive density, pressure or volume).
+
+    Attributes give the particle (its index in the local set and its id), its position,
+    the offending quantity and value, the simulated time and step of the failure, and
+    the path of the last good snapshot that was kept.
+    """
+
+    def __init__(self, message: str, *, time: float, step: int, particle_id: int,
+                 position: tuple[float, ...], quantity: str, value: float,
+                 last_good: str | None = None):
+        super().__init__(message)
+        self.time = time
+        self.step = step
+        self.particle_id = particle_id
+        self.position = position
+        self.quantity = quantity
+        self.value = value
+        self.last_good = last_good

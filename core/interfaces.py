@@ -1,0 +1,331 @@
+"""The abstract interfaces every plugin implements.
+
+A plugin is a class with a unique ``name`` within its kind, a pydantic ``Parameters``
+model for the keys it accepts in its configuration section, and a handful of methods.
+Physics that runs per particle or per pair is given as *compiled functions*: plain
+module-level functions that numba can compile (decorating them with ``numba.njit`` lets
+you call them from Python too). The core never calls them from Python in a hot loop:
+it compiles its own loops once per combination of plugins with these functions inlined
+(see ``sphfv.core.specialise``). Inside a compiled function a plugin may call the
+functions of the other components of the run through the bound names ``equation``
+(e.g. ``equation.flux``) and, for schemes, ``riemann``, ``reconstruction`` and ``kernel``.
+
+Array conventions: positions ``(N, d)``, volumes ``(N,)``, conserved variables per unit
+volume ``(N, nvar)``, primitive variables ``(N, nprim)``; a single state is a 1-D array.
+``params`` is the float64 array of an equation's parameters (``Equation.params``).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+from numba import njit
+from pydantic import BaseModel, ConfigDict
+
+if TYPE_CHECKING:
+    from .state import Derivatives, ParticleState
+
+
+class PluginParameters(BaseModel):
+    """Base of every plugin's ``Parameters``: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Plugin:
+    """Common part of all plugins: a name, a summary and validated parameters."""
+
+    name: ClassVar[str]
+    Parameters: ClassVar[type[PluginParameters]] = PluginParameters
+
+    def __init__(self, parameters: PluginParameters | None = None):
+        self.parameters = parameters if parameters is not None else self.Parameters()
+
+    @classmethod
+    def summary(cls) -> str:
+        """First line of the class docstring."""
+        return (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
+
+
+@njit(cache=True)
+def no_source(q, w, params, out):
+    """The zero source term, for equations without one."""
+    for v in range(out.shape[0]):
+        out[v] = 0.0
+
+
+class Equation(Plugin):
+    """A hyperbolic system ``dq/dt + div F(q) = S(q)`` in ``dimension`` space dimensions.
+
+    Compiled functions (static attributes), for one state:
+
+    - ``cons2prim(q, params, w)``: conserved ``q (nvar,)`` to primitive ``w (nprim,)``.
+    - ``prim2cons(w, params, q)``: the inverse.
+    - ``flux(q, w, normal, params, out)``: ``out (nvar,) = F(q) . normal`` for a vector
+      ``normal (d,)`` of any length (the flux is linear in it).
+    - ``wave_speeds(q, w, normal, params) -> (smin, smax)``: the slowest and fastest
+      signal speeds along the unit vector ``normal``, in the laboratory frame.
+    - ``velocity(q, w, params, out)``: ``out[:d]``, the velocity the particles move with
+      (``out`` may be longer than d).
+    - ``source(q, w, params, out)``: ``out (nvar,) = S(q)``; only used if ``has_source``.
+    """
+
+    supported_dimensions: ClassVar[tuple[int, ...]] = (1, 2, 3)
+    has_source: ClassVar[bool] = False
+    compiled_names: ClassVar[tuple[str, ...]] = (
+        "cons2prim", "prim2cons", "flux", "wave_speeds", "velocity", "source")
+    source = staticmethod(no_source)
+
+    def __init__(self, parameters: PluginParameters | None = None, dimension: int = 1):
+        super().__init__(parameters)
+        if dimension not in self.supported_dimensions:
+            from .errors import ConfigError
+            raise ConfigError(f"equation '{self.name}' supports dimensions "
+                              f"{self.supported_dimensions}, not {dimension}")
+        self.dimension = dimension
+
+    @property
+    @abstractmethod
+    def variables(self) -> tuple[str, ...]:
+        """Names of the conserved variables, in order (length nvar)."""
+
+    @property
+    @abstractmethod
+    def primitive_variables(self) -> tuple[str, ...]:
+        """Names of the primitive variables, in order (length nprim)."""
+
+    @property
+    def positive_primitives(self) -> tuple[str, ...]:
+        """Primitive variables that must stay positive (e.g. density and pressure)."""
+        return ()
+
+    @property
+    def params(self) -> np.ndarray:
+        """The float64 parameter array handed to every compiled function."""
+        return np.zeros(1)
+
+    @property
+    def nvar(self) -> int:
+        return len(self.variables)
+
+    @property
+    def nprim(self) -> int:
+        return len(self.primitive_variables)
+
+    def compiled_functions(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.compiled_names}
+
+    def specialisation_key(self) -> tuple:
+        """What, besides the compiled functions' source, decides the compiled code."""
+        return (type(self).__module__, type(self).__qualname__, self.dimension, self.nvar,
+                self.nprim, self.has_source)
+
+
+class Kernel(Plugin):
+    """A radial smoothing kernel ``W(r, h) = kappa_d / h^d f(r / h)`` with compact support.
+
+    Compiled functions: ``shape(q) -> f(q)`` and ``shape_derivative(q) -> f'(q)``.
+    """
+
+    support: ClassVar[float]
+    compiled_names: ClassVar[tuple[str, ...]] = ("shape", "shape_derivative")
+
+    @abstractmethod
+    def normalisation(self, dimension: int) -> float:
+        """kappa_d such that the kernel integrates to one over R^d."""
+
+    def compiled_functions(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.compiled_names}
+
+
+class RiemannSolver(Plugin):
+    """A numerical flux between two states at a pair midpoint, in the frame moving with
+    the interface.
+
+    Compiled function ``numerical_flux(q_minus, w_minus, q_plus, w_plus, normal, params,
+    scratch_minus, scratch_plus, out) -> (interface_velocity, signal_speed)``: ``q_minus``
+    is particle i's state at the midpoint, ``q_plus`` particle j's, ``normal`` the unit
+    vector from i to j; ``out (nvar,)`` receives ``G . normal`` with
+    ``G = H(q, v_bar) = F(q) - q (x) v_bar`` upwinded; ``interface_velocity`` is
+    ``v_bar . normal`` and ``signal_speed`` the largest wave speed relative to the
+    interface. ``scratch_*`` are arrays of length ``max(nvar, d)`` the solver may
+    overwrite. It may call ``equation.<function>``.
+    """
+
+    compiled_names: ClassVar[tuple[str, ...]] = ("numerical_flux",)
+
+    def compiled_functions(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.compiled_names}
+
+
+class Reconstruction(Plugin):
+    """States of each particle at the midpoints of its pairs.
+
+    ``prepare(context)`` runs once per right-hand side and returns a tuple of arrays (the
+    reconstruction data, over local and ghost particles). The compiled function
+    ``midpoint_state(data, i, normal, distance, params, q_out, w_out)`` writes particle
+    i's conserved and primitive state at ``r_i + distance * normal``.
+    """
+
+    compiled_names: ClassVar[tuple[str, ...]] = ("midpoint_state",)
+
+    @abstractmethod
+    def prepare(self, context: "PairContext") -> tuple:
+        """Reconstruction data for every local and ghost particle."""
+
+    def stencil_radius(self, smoothing_length: np.ndarray) -> float:
+        """The largest distance at which a particle's reconstruction reads neighbours."""
+        return 0.0
+
+    def compiled_functions(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.compiled_names}
+
+
+@dataclass
+class PairContext:
+    """What a right-hand side evaluation knows once ghosts and neighbours are found.
+
+    ``positions (M, d)``, ``volumes (M,)``, ``conserved (M, nvar)``,
+    ``smoothing_length (M,)`` over the M = N + G local and ghost particles; the first
+    ``n_local`` are the local ones. ``neighbours (N, cap)`` and ``counts (N,)`` are the
+    half pair lists (each pair once). ``primitives(q, w)`` fills ``w (M, nprim)`` with
+    the equation's compiled ``cons2prim``.
+    """
+
+    positions: np.ndarray
+    volumes: np.ndarray
+    conserved: np.ndarray
+    smoothing_length: np.ndarray
+    n_local: int
+    neighbours: np.ndarray
+    counts: np.ndarray
+    equation: Equation
+    primitives: Any
+
+
+class TimeIntegrator(Plugin):
+    """Advances a state by one time step with a scheme's right-hand side."""
+
+    @abstractmethod
+    def step(self, state: "ParticleState", scheme: "Scheme", choose_dt) -> tuple["ParticleState", float]:
+        """One step from ``state``. ``choose_dt(state, derivatives) -> dt`` picks the step
+        from the first right-hand side; returns the new state (time and step advanced)
+        and the dt taken."""
+
+
+class Scheme(Plugin):
+    """A particle discretisation: the right-hand side of the semi-discrete system."""
+
+    @abstractmethod
+    def rhs(self, state: "ParticleState") -> "Derivatives":
+        """dr/dt, dV/dt, d(V q)/dt and per-particle signal speeds at ``state``."""
+
+    @abstractmethod
+    def smoothing_length(self, volumes: np.ndarray) -> np.ndarray:
+        """h_i from the volumes, (N,)."""
+
+
+@dataclass(frozen=True)
+class Domain:
+    """The box of a run: ``lower``/``upper`` (d,) or None, ``periodic`` per axis."""
+
+    dimension: int
+    lower: tuple[float, ...] | None
+    upper: tuple[float, ...] | None
+    periodic: tuple[bool, ...]
+
+    @property
+    def length(self) -> np.ndarray:
+        return np.asarray(self.upper) - np.asarray(self.lower)
+
+
+@dataclass
+class ExtendedParticles:
+    """Local particles followed by ghosts: arrays of length M = N + G.
+
+    ``source (M,)`` gives the local particle each entry copies (itself for locals).
+    """
+
+    positions: np.ndarray
+    volumes: np.ndarray
+    conserved: np.ndarray
+    source: np.ndarray
+    n_local: int
+
+
+class Boundary(Plugin):
+    """What the domain faces do: ghost particles, and wrapping of positions."""
+
+    def __init__(self, parameters: PluginParameters | None = None, domain: Domain | None = None):
+        super().__init__(parameters)
+        self.domain = domain
+
+    @abstractmethod
+    def extend(self, positions: np.ndarray, volumes: np.ndarray, conserved: np.ndarray,
+               margin: float) -> ExtendedParticles:
+        """Locals plus the ghosts within ``margin`` of the faces."""
+
+    def wrap(self, positions: np.ndarray) -> None:
+        """Bring positions back into the domain after a step (in place)."""
+
+
+@dataclass
+class InitialParticles:
+    """Particles a case or a user provides: positions (N, d), volumes (N,), and
+    primitive fields by name, each (N,) or a scalar."""
+
+    positions: np.ndarray
+    volumes: np.ndarray
+    primitives: dict[str, Any]
+
+
+class Case(Plugin):
+    """An initial condition with its domain, default settings and reference solution."""
+
+    dimension: ClassVar[int]
+
+    def __init__(self, parameters: PluginParameters | None = None, dx: float = 0.01):
+        super().__init__(parameters)
+        self.dx = dx
+
+    @classmethod
+    def defaults(cls) -> dict:
+        """Configuration defaults for runs of this case (sections and keys as in TOML)."""
+        return {}
+
+    @abstractmethod
+    def particles(self, equation: Equation) -> InitialParticles:
+        """The initial particles at spacing ``self.dx``."""
+
+    def reference(self, equation: Equation, time: float,
+                  positions: np.ndarray) -> dict[str, np.ndarray] | None:
+        """Reference primitive fields at ``positions (M, d)`` and ``time``, or None."""
+        return None
+
+
+class Writer(Plugin):
+    """Writes snapshots of a run."""
+
+    def __init__(self, parameters: PluginParameters | None = None, directory: str = "output"):
+        super().__init__(parameters)
+        self.directory = directory
+
+    @abstractmethod
+    def write(self, snapshot: "Snapshot") -> str:
+        """Write one snapshot atomically; return its path."""
+
+
+@dataclass
+class Snapshot:
+    """Everything a snapshot file holds."""
+
+    index: int
+    state: "ParticleState"
+    variables: tuple[str, ...]
+    primitive_variables: tuple[str, ...]
+    primitives: np.ndarray
+    config_json: str
+    attributes: dict[str, Any]

@@ -1,0 +1,105 @@
+"""The pair loop: every symmetric pair interaction of a scheme runs through it.
+
+A template (see ``sphfv.core.specialise``): ``interaction`` (a scheme's compiled pair and
+particle functions), ``kernel`` and the constants ``DIM`` and ``NACC`` (accumulated
+quantities per particle) are bound per specialisation.
+
+For each pair (i, j) of the half lists the loop computes the geometry (unit vector
+``n_ij = (r_j - r_i)/|r_j - r_i|``, ``h_ij = (h_i + h_j)/2`` and the kernel gradient
+magnitude ``|grad_i W_ij| = -kappa_d f'(r/h_ij) / h_ij^(d+1)``, so that
+``grad_i W_ij = |grad_i W_ij| n_ij``) and calls
+``interaction.pair(data, params, i, j, normal, r, grad_w, work, out_i, out_j)``, which
+returns the pair's signal speed and writes what the pair adds to particle i's and to
+particle j's accumulators. Sums are collected per chunk of particles (one chunk per
+thread) and added in a fixed order, so results do not depend on thread scheduling.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+interaction = None
+kernel = None
+DIM = 0
+NACC = 0
+
+
+@njit(cache=True, nogil=True)
+def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, counts, kappa,
+               data, params, partial, partial_speed):
+    """Chunk c of the pair sums: pairs owned by particles c*N/chunks .. (c+1)*N/chunks.
+
+    Writes what those pairs add to every particle into ``partial[c] (n_local, NACC)``
+    and the pairs' largest signal speeds into ``partial_speed[c] (n_local,)``.
+    """
+    first = c * n_local // chunks
+    last = (c + 1) * n_local // chunks
+    work = interaction.workspace(data)
+    normal = np.empty(DIM)
+    out_i = np.empty(NACC)
+    out_j = np.empty(NACC)
+    sum_i = np.empty(NACC)
+    for i in range(n_local):
+        for k in range(NACC):
+            partial[c, i, k] = 0.0
+        partial_speed[c, i] = 0.0
+    for i in range(first, last):
+        for k in range(NACC):
+            sum_i[k] = 0.0
+        speed_i = partial_speed[c, i]
+        hi = smoothing_length[i]
+        for m in range(counts[i]):
+            j = neighbours[i, m]
+            r2 = 0.0
+            for a in range(DIM):
+                normal[a] = positions[j, a] - positions[i, a]
+                r2 += normal[a] * normal[a]
+            r = np.sqrt(r2)
+            for a in range(DIM):
+                normal[a] /= r
+            hij = 0.5 * (hi + smoothing_length[j])
+            inverse_h = 1.0 / hij
+            scale = kappa * inverse_h
+            for a in range(DIM):
+                scale *= inverse_h
+            grad_w = -scale * kernel.shape_derivative(r * inverse_h)
+            s = interaction.pair(data, params, i, j, normal, r, grad_w, work, out_i, out_j)
+            for k in range(NACC):
+                sum_i[k] += out_i[k]
+            if s > speed_i:
+                speed_i = s
+            if j < n_local:
+                for k in range(NACC):
+                    partial[c, j, k] += out_j[k]
+                if s > partial_speed[c, j]:
+                    partial_speed[c, j] = s
+        for k in range(NACC):
+            partial[c, i, k] += sum_i[k]
+        partial_speed[c, i] = speed_i
+
+
+@njit(cache=True, nogil=True)
+def reduce_chunk(c, chunks, partial, partial_speed, accumulated, speed):
+    """Sum the chunks' partial sums (in chunk order) and take the largest speeds."""
+    n_local = accumulated.shape[0]
+    for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
+        for k in range(NACC):
+            total = 0.0
+            for b in range(partial.shape[0]):
+                total += partial[b, i, k]
+            accumulated[i, k] = total
+        fastest = 0.0
+        for b in range(partial.shape[0]):
+            fastest = max(fastest, partial_speed[b, i])
+        speed[i] = fastest
+
+
+@njit(cache=True, nogil=True)
+def particle_chunk(c, chunks, n_local, data, params, accumulated, dpositions, dvolumes,
+                   dextensive):
+    """The per-particle part of the right-hand side, from the accumulated pair sums."""
+    work = interaction.workspace(data)
+    for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
+        interaction.particle(data, params, i, accumulated[i], work, dpositions[i],
+                             dvolumes, dextensive[i])

@@ -1,0 +1,89 @@
+"""Per-particle loops over an equation's compiled functions (a template: ``equation``
+is bound per specialisation, see ``sphfv.core.specialise``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+equation = None
+
+
+@njit(cache=True, parallel=True)
+def primitives(conserved, params, primitive):
+    """``primitive (M, nprim)`` from ``conserved (M, nvar)``."""
+    for i in prange(conserved.shape[0]):
+        equation.cons2prim(conserved[i], params, primitive[i])
+
+
+@njit(cache=True, parallel=True)
+def conserved_from_primitives(primitive, params, conserved):
+    """``conserved (M, nvar)`` from ``primitive (M, nprim)``."""
+    for i in prange(primitive.shape[0]):
+        equation.prim2cons(primitive[i], params, conserved[i])
+
+
+@njit(cache=True)
+def first_inadmissible(volumes, conserved, params, positive, primitive):
+    """The first particle whose state is not admissible, and what is wrong.
+
+    Returns ``(i, code)``: ``i = -1`` if all are admissible; ``code = -2`` a non-finite
+    conserved variable, ``-1`` a non-positive or non-finite volume, ``k >= 0`` primitive
+    variable k non-positive or non-finite (k indexes ``positive``). Fills ``primitive``.
+    """
+    for i in range(conserved.shape[0]):
+        for v in range(conserved.shape[1]):
+            if not math.isfinite(conserved[i, v]):
+                return i, -2
+        if not (volumes[i] > 0.0 and math.isfinite(volumes[i])):
+            return i, -1
+        equation.cons2prim(conserved[i], params, primitive[i])
+        for k in range(positive.shape[0]):
+            value = primitive[i, positive[k]]
+            if not (value > 0.0 and math.isfinite(value)):
+                return i, k
+    return -1, 0
+
+
+class ParticleKernels:
+    """The per-particle loops of one equation, compiled once."""
+
+    def __init__(self, equation_plugin):
+        from . import particles as template
+        from .specialise import namespace, specialise
+
+        self.equation = equation_plugin
+        bound = namespace("equation", equation_plugin.compiled_functions())
+        self.compiled = specialise(template, {"equation": bound},
+                                   key=equation_plugin.specialisation_key())
+        self.params = equation_plugin.params
+        self.positive = np.array([equation_plugin.primitive_variables.index(name)
+                                  for name in equation_plugin.positive_primitives], np.int64)
+
+    def primitives(self, conserved: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        if out is None:
+            out = np.empty((conserved.shape[0], self.equation.nprim))
+        self.compiled.primitives(conserved, self.params, out)
+        return out
+
+    def conserved(self, primitive: np.ndarray) -> np.ndarray:
+        out = np.empty((primitive.shape[0], self.equation.nvar))
+        self.compiled.conserved_from_primitives(np.ascontiguousarray(primitive), self.params, out)
+        return out
+
+    def first_inadmissible(self, volumes: np.ndarray, conserved: np.ndarray) -> tuple[int, str, float]:
+        """``(i, quantity, value)`` of the first inadmissible particle, or (-1, '', 0)."""
+        primitive = np.empty((conserved.shape[0], self.equation.nprim))
+        i, code = self.compiled.first_inadmissible(volumes, conserved, self.params,
+                                                   self.positive, primitive)
+        if i < 0:
+            return -1, "", 0.0
+        if code == -2:
+            bad = int(np.nonzero(~np.isfinite(conserved[i]))[0][0])
+            return i, self.equation.variables[bad], float(conserved[i, bad])
+        if code == -1:
+            return i, "volume", float(volumes[i])
+        k = int(self.positive[code])
+        return i, self.equation.primitive_variables[k], float(primitive[i, k])

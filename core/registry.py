@@ -1,0 +1,144 @@
+"""The plugin registry: every implementation sphfv can compose, by kind and name.
+
+Built-in plugin modules are registered through the same hooks as third-party ones;
+third-party modules are found through the entry-point group ``sphfv``. Setting the
+environment variable ``SPHFV_PLUGINS`` to a comma-separated list of entry-point names
+loads only those (an empty value loads none), which keeps installed plugins out of a
+test run.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import os
+from collections.abc import Iterable
+
+import pluggy
+
+from . import hookspecs
+from .errors import ConfigError
+
+#: Plugin kinds, the hook that registers each, and the base class each must derive from
+#: (the base classes live in ``sphfv.core.interfaces``).
+KINDS: dict[str, tuple[str, str]] = {
+    "equation": ("register_equations", "Equation"),
+    "kernel": ("register_kernels", "Kernel"),
+    "riemann": ("register_riemann_solvers", "RiemannSolver"),
+    "reconstruction": ("register_reconstructions", "Reconstruction"),
+    "integrator": ("register_time_integrators", "TimeIntegrator"),
+    "scheme": ("register_schemes", "Scheme"),
+    "boundary": ("register_boundaries", "Boundary"),
+    "case": ("register_cases", "Case"),
+    "writer": ("register_writers", "Writer"),
+}
+
+BUILTIN_PLUGINS = (
+    "sphfv.equations.euler",
+    "sphfv.plugins.kernels",
+    "sphfv.plugins.riemann",
+    "sphfv.reconstructions.first_order",
+    "sphfv.timesteppers.explicit",
+    "sphfv.plugins.schemes.vila",
+    "sphfv.plugins.boundaries",
+    "sphfv.plugins.cases.shock_tubes",
+    "sphfv.plugins.cases.blast_waves",
+    "sphfv.plugins.writers",
+)
+
+
+class Registry:
+    """Plugins by kind and name, collected from a pluggy plugin manager."""
+
+    def __init__(self, manager: pluggy.PluginManager):
+        self.manager = manager
+        self._plugins: dict[str, dict[str, type]] | None = None
+
+    def refresh(self) -> None:
+        """Forget the collected plugins; the next lookup asks every hook again."""
+        self._plugins = None
+
+    def _collect(self) -> dict[str, dict[str, type]]:
+        from . import interfaces
+
+        plugins: dict[str, dict[str, type]] = {kind: {} for kind in KINDS}
+        for kind, (hook_name, base_name) in KINDS.items():
+            base = getattr(interfaces, base_name)
+            origin: dict[str, str] = {}
+            hook = getattr(self.manager.hook, hook_name)
+            for impl in hook.get_hookimpls():
+                found: list[type] = []
+                impl.function(register=found.append)
+                source = self.manager.get_name(impl.plugin) or repr(impl.plugin)
+                for cls in found:
+                    if not (isinstance(cls, type) and issubclass(cls, base)):
+                        raise TypeError(f"plugin {source} registered {cls!r} as a {kind}, "
+                                        f"but it is not a subclass of {base_name}")
+                    name = cls.name
+                    if name in plugins[kind]:
+                        raise TypeError(f"two plugins register the {kind} '{name}': "
+                                        f"{origin[name]} and {source}")
+                    plugins[kind][name] = cls
+                    origin[name] = source
+        return plugins
+
+    @property
+    def plugins(self) -> dict[str, dict[str, type]]:
+        if self._plugins is None:
+            self._plugins = self._collect()
+        return self._plugins
+
+    def names(self, kind: str) -> list[str]:
+        """Sorted names of the registered plugins of one kind."""
+        return sorted(self.plugins[kind])
+
+    def get(self, kind: str, name: str) -> type:
+        """The plugin class ``name`` of ``kind``; a ConfigError lists the valid names."""
+        try:
+            return self.plugins[kind][name]
+        except KeyError:
+            valid = ", ".join(self.names(kind)) or "(none registered)"
+            raise ConfigError(f"unknown {kind} '{name}'; valid choices: {valid}") from None
+
+    def register(self, plugin: object, name: str | None = None) -> None:
+        """Register a plugin module or object (its hookimpls) and refresh the lookup."""
+        self.manager.register(plugin, name)
+        self.refresh()
+
+    def unregister(self, plugin: object) -> None:
+        self.manager.unregister(plugin)
+        self.refresh()
+
+
+def _load_entry_points(manager: pluggy.PluginManager, only: Iterable[str] | None) -> None:
+    allowed = None if only is None else set(only)
+    for entry_point in importlib.metadata.entry_points(group=hookspecs.PROJECT):
+        if allowed is not None and entry_point.name not in allowed:
+            continue
+        if manager.get_plugin(entry_point.name) is not None:
+            continue
+        manager.register(entry_point.load(), name=entry_point.name)
+
+
+def create_registry(load_entry_points: bool = True) -> Registry:
+    """A registry with the built-in plugins and, unless told not to, the installed ones."""
+    manager = pluggy.PluginManager(hookspecs.PROJECT)
+    manager.add_hookspecs(hookspecs)
+    for module_name in BUILTIN_PLUGINS:
+        manager.register(importlib.import_module(module_name), name=module_name)
+    if load_entry_points:
+        selected = os.environ.get("SPHFV_PLUGINS")
+        only = None if selected is None else [s.strip() for s in selected.split(",") if s.strip()]
+        _load_entry_points(manager, only)
+    return Registry(manager)
+
+
+_default: Registry | None = None
+
+
+def default_registry() -> Registry:
+    """The process-wide registry, created on first use."""
+    global _default
+    if _default is None:
+        _default = create_registry()
+    return _default

@@ -1,0 +1,105 @@
+"""Particle data, structure of arrays.
+
+A run's particles live in a :class:`ParticleState`: positions ``(N, d)``, volumes
+``(N,)`` and conserved variables per unit volume ``(N, nvar)``, plus a persistent id per
+particle (the order of the arrays changes when the core sorts particles by cell). The
+Vila scheme evolves the extensive quantities ``V_i q_i``, so a right-hand side is a
+:class:`Derivatives` of positions, volumes and ``V q``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit, prange
+
+
+@dataclass
+class ParticleState:
+    """The local particles at one time.
+
+    positions: (N, d) float64, length units. volumes: (N,) float64, V_i > 0.
+    conserved: (N, nvar) float64, q_i per unit volume. ids: (N,) int64, stable labels.
+    """
+
+    positions: np.ndarray
+    volumes: np.ndarray
+    conserved: np.ndarray
+    ids: np.ndarray
+    time: float = 0.0
+    step: int = 0
+
+    @property
+    def size(self) -> int:
+        return self.positions.shape[0]
+
+    @property
+    def dimension(self) -> int:
+        return self.positions.shape[1]
+
+    def copy(self) -> "ParticleState":
+        return ParticleState(self.positions.copy(), self.volumes.copy(), self.conserved.copy(),
+                             self.ids.copy(), self.time, self.step)
+
+    def permute(self, order: np.ndarray) -> None:
+        """Reorder all particle arrays in place: new particle k is old particle order[k]."""
+        self.positions = _take_rows(self.positions, order)
+        self.volumes = self.volumes[order]
+        self.conserved = _take_rows(self.conserved, order)
+        self.ids = self.ids[order]
+
+
+@dataclass
+class Derivatives:
+    """Time derivatives of a state: dr/dt (N, d), dV/dt (N,), d(V q)/dt (N, nvar).
+
+    ``signal_speed`` (N,) is, per particle, the largest signal speed of the numerical
+    fluxes it took part in; the time step is chosen from it.
+    """
+
+    positions: np.ndarray
+    volumes: np.ndarray
+    extensive: np.ndarray
+    signal_speed: np.ndarray
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+@njit(cache=True, parallel=True)
+def _take_rows(a, order):
+    out = np.empty((order.shape[0], a.shape[1]), dtype=a.dtype)
+    for k in prange(order.shape[0]):
+        for c in range(a.shape[1]):
+            out[k, c] = a[order[k], c]
+    return out
+
+
+@njit(cache=True, parallel=True)
+def _combine(a, positions_a, volumes_a, conserved_a, b, positions_b, volumes_b, conserved_b,
+             dt, dpositions, dvolumes, dextensive, positions_out, volumes_out, conserved_out):
+    for i in prange(volumes_a.shape[0]):
+        for k in range(positions_a.shape[1]):
+            positions_out[i, k] = (a * positions_a[i, k]
+                                   + b * (positions_b[i, k] + dt * dpositions[i, k]))
+        volume = a * volumes_a[i] + b * (volumes_b[i] + dt * dvolumes[i])
+        volumes_out[i] = volume
+        for v in range(conserved_a.shape[1]):
+            extensive = (a * volumes_a[i] * conserved_a[i, v]
+                         + b * (volumes_b[i] * conserved_b[i, v] + dt * dextensive[i, v]))
+            conserved_out[i, v] = extensive / volume
+
+
+def combine(a: float, state_a: ParticleState, b: float, state_b: ParticleState, dt: float,
+            derivatives: Derivatives) -> ParticleState:
+    """The stage ``a X_a + b (X_b + dt L(X_b))`` on X = (r, V, V q), as a new state.
+
+    Every explicit Runge–Kutta scheme in Shu–Osher form is a sequence of these; the
+    conserved variables per unit volume follow as (V q) / V.
+    """
+    out = ParticleState(np.empty_like(state_b.positions), np.empty_like(state_b.volumes),
+                        np.empty_like(state_b.conserved), state_b.ids, state_b.time, state_b.step)
+    _combine(a, state_a.positions, state_a.volumes, state_a.conserved,
+             b, state_b.positions, state_b.volumes, state_b.conserved,
+             dt, derivatives.positions, derivatives.volumes, derivatives.extensive,
+             out.positions, out.volumes, out.conserved)
+    return out

@@ -1,0 +1,117 @@
+r"""Ideal-gas Euler equations in 1, 2 or 3 dimensions (paper eqs. 43-46).
+
+.. math::
+    \partial_t \begin{pmatrix}\rho\\ \rho\mathbf v\\ E\end{pmatrix}
+    + \nabla\cdot\begin{pmatrix}\rho\mathbf v\\ \rho\mathbf v\otimes\mathbf v + p I\\
+    (E + p)\mathbf v\end{pmatrix} = 0,\qquad
+    p = (\gamma - 1)\left(E - \tfrac12\rho|\mathbf v|^2\right).
+
+Conserved ``(rho, rho_vx, [rho_vy, [rho_vz]], E)``, primitive ``(rho, vx, [vy, [vz]], p)``.
+Particles move with the fluid velocity. Signal speeds along n: ``v.n -/+ c``,
+``c = sqrt(gamma p / rho)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ..core.hookspecs import hookimpl
+from ..core.interfaces import Equation, PluginParameters
+
+AXES = ("x", "y", "z")
+
+
+@njit(cache=True)
+def cons2prim(q, params, w):
+    gamma = params[0]
+    d = q.shape[0] - 2
+    rho = q[0]
+    w[0] = rho
+    kinetic = 0.0
+    for a in range(d):
+        v = q[1 + a] / rho
+        w[1 + a] = v
+        kinetic += q[1 + a] * v
+    w[d + 1] = (gamma - 1.0) * (q[d + 1] - 0.5 * kinetic)
+
+
+@njit(cache=True)
+def prim2cons(w, params, q):
+    gamma = params[0]
+    d = w.shape[0] - 2
+    rho = w[0]
+    q[0] = rho
+    kinetic = 0.0
+    for a in range(d):
+        q[1 + a] = rho * w[1 + a]
+        kinetic += w[1 + a] * w[1 + a]
+    q[d + 1] = w[d + 1] / (gamma - 1.0) + 0.5 * rho * kinetic
+
+
+@njit(cache=True)
+def flux(q, w, normal, params, out):
+    d = q.shape[0] - 2
+    vn = 0.0
+    for a in range(d):
+        vn += w[1 + a] * normal[a]
+    p = w[d + 1]
+    out[0] = q[0] * vn
+    for a in range(d):
+        out[1 + a] = q[1 + a] * vn + p * normal[a]
+    out[d + 1] = (q[d + 1] + p) * vn
+
+
+@njit(cache=True)
+def wave_speeds(q, w, normal, params):
+    d = q.shape[0] - 2
+    vn = 0.0
+    for a in range(d):
+        vn += w[1 + a] * normal[a]
+    c = math.sqrt(params[0] * w[d + 1] / w[0])
+    return vn - c, vn + c
+
+
+@njit(cache=True)
+def velocity(q, w, params, out):
+    for a in range(q.shape[0] - 2):
+        out[a] = w[1 + a]
+
+
+class Euler(Equation):
+    """Compressible Euler equations of an ideal gas."""
+
+    name = "euler"
+
+    class Parameters(PluginParameters):
+        gamma: float = Field(1.4, gt=1.0, description="ratio of specific heats (> 1)")
+
+    cons2prim = staticmethod(cons2prim)
+    prim2cons = staticmethod(prim2cons)
+    flux = staticmethod(flux)
+    wave_speeds = staticmethod(wave_speeds)
+    velocity = staticmethod(velocity)
+
+    @property
+    def variables(self):
+        return ("rho",) + tuple(f"rho_v{AXES[a]}" for a in range(self.dimension)) + ("E",)
+
+    @property
+    def primitive_variables(self):
+        return ("rho",) + tuple(f"v{AXES[a]}" for a in range(self.dimension)) + ("p",)
+
+    @property
+    def positive_primitives(self):
+        return ("rho", "p")
+
+    @property
+    def params(self):
+        return np.array([self.parameters.gamma])
+
+
+@hookimpl
+def register_equations(register):
+    register(Euler)

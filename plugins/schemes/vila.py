@@ -1,0 +1,188 @@
+r"""The Vila–Ben Moussa scheme (paper eqs. 2-4, with NOTES.md's reading of eq. 3).
+
+.. math::
+    \frac{d}{dt}(V_i q_i) = -\sum_j V_i V_j\, 2\,(G_{ij} - \chi H_i)\cdot\nabla W_{ij},\qquad
+    \frac{d}{dt}V_i = V_i \sum_j V_j\, 2\,(\bar v_{ij} - \chi v_i)\cdot\nabla W_{ij},\qquad
+    \frac{d}{dt} r_i = v_i,
+
+with ``grad W_ij = grad_i W(|r_i - r_j|, h_ij)``, ``h_i = sigma V_i^(1/d)``, ``G_ij`` the
+numerical flux of the Riemann solver between the midpoint states of the reconstruction,
+``H_i = F(q_i) - q_i (x) v_i`` and ``chi = 1`` in the *consistent* form (a uniform state
+stays uniform on any particle set) or ``chi = 0`` in the *conservative* form (pairwise
+antisymmetric, so V q and total volume are conserved to round-off in a periodic box).
+
+The pair sums are ``A_i = sum_j V_j 2 |grad W_ij| G_ij.n_ij``,
+``D_i = sum_j V_j 2 |grad W_ij| v_bar_ij.n_ij`` and ``S_i = sum_j V_j grad W_ij``; then
+``d(V q)_i/dt = -V_i (A_i - 2 chi (F(q_i).S_i - q_i v_i.S_i)) + V_i S(q_i)`` and
+``dV_i/dt = V_i (D_i - 2 chi v_i.S_i)``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ...core import pairs
+from ...core.hookspecs import hookimpl
+from ...core.interfaces import PairContext, PluginParameters, Scheme
+from ...core.neighbours import PairSearch
+from ...core.particles import ParticleKernels
+from ...core.specialise import namespace, specialise
+from ...core.state import Derivatives
+from ...core.threads import run_chunks, thread_count
+
+equation = riemann = reconstruction = None  # bound per specialisation
+
+
+@njit(cache=True)
+def vila_workspace(data):
+    volumes, conserved, nprim, dimension, consistent, has_source, recon = data
+    nvar = conserved.shape[1]
+    scratch = max(nvar, dimension)
+    return (np.empty(nvar), np.empty(nprim), np.empty(nvar), np.empty(nprim),
+            np.empty(scratch), np.empty(scratch), np.empty(nvar), np.empty(nvar),
+            np.empty(dimension))
+
+
+@njit(cache=True)
+def vila_pair(data, params, i, j, normal, r, grad_w, work, out_i, out_j):
+    volumes, conserved, nprim, dimension, consistent, has_source, recon = data
+    q_minus, w_minus, q_plus, w_plus, scratch_minus, scratch_plus, flux, source, vector = work
+    reconstruction.midpoint_state(recon, i, normal, 0.5 * r, params, q_minus, w_minus)
+    reconstruction.midpoint_state(recon, j, normal, -0.5 * r, params, q_plus, w_plus)
+    vn, speed = riemann.numerical_flux(q_minus, w_minus, q_plus, w_plus, normal, params,
+                                       scratch_minus, scratch_plus, flux)
+    nvar = flux.shape[0]
+    weight_i = volumes[j] * grad_w
+    weight_j = -volumes[i] * grad_w
+    for v in range(nvar):
+        out_i[v] = 2.0 * weight_i * flux[v]
+        out_j[v] = 2.0 * weight_j * flux[v]
+    out_i[nvar] = 2.0 * weight_i * vn
+    out_j[nvar] = 2.0 * weight_j * vn
+    for a in range(normal.shape[0]):
+        out_i[nvar + 1 + a] = weight_i * normal[a]
+        out_j[nvar + 1 + a] = weight_j * normal[a]
+    return speed
+
+
+@njit(cache=True)
+def vila_particle(data, params, i, accumulated, work, dposition, dvolumes, dextensive):
+    volumes, conserved, nprim, dimension, consistent, has_source, recon = data
+    q, w, q_spare, w_spare, velocity, scratch, flux, source, gradient_sum = work
+    nvar = conserved.shape[1]
+    d = dimension
+    for v in range(nvar):
+        q[v] = conserved[i, v]
+    equation.cons2prim(q, params, w)
+    equation.velocity(q, w, params, velocity)
+    for a in range(d):
+        dposition[a] = velocity[a]
+        gradient_sum[a] = accumulated[nvar + 1 + a]
+    volume = volumes[i]
+    divergence = accumulated[nvar]
+    if consistent:
+        equation.flux(q, w, gradient_sum, params, flux)
+        transport = 0.0
+        for a in range(d):
+            transport += velocity[a] * gradient_sum[a]
+        for v in range(nvar):
+            dextensive[v] = -volume * (accumulated[v] - 2.0 * (flux[v] - q[v] * transport))
+        dvolumes[i] = volume * (divergence - 2.0 * transport)
+    else:
+        for v in range(nvar):
+            dextensive[v] = -volume * accumulated[v]
+        dvolumes[i] = volume * divergence
+    if has_source:
+        equation.source(q, w, params, source)
+        for v in range(nvar):
+            dextensive[v] += volume * source[v]
+
+
+class Vila(Scheme):
+    """Vila–Ben Moussa meshless finite volumes: a Riemann problem between every pair."""
+
+    name = "vila"
+
+    class Parameters(PluginParameters):
+        form: Literal["consistent", "conservative"] = Field(
+            "consistent", description="consistent: eq. (2) with H_i (free-stream preserving); "
+                                      "conservative: without it (exactly conservative)")
+        sigma: float = Field(2.0, gt=0.0, description="h_i = sigma V_i^(1/d)")
+
+    def __init__(self, parameters=None, *, equation, kernel, riemann, reconstruction,
+                 boundary, dimension):
+        super().__init__(parameters)
+        self.equation, self.kernel, self.riemann = equation, kernel, riemann
+        self.reconstruction, self.boundary, self.dimension = reconstruction, boundary, dimension
+        self.params = equation.params
+        self.kappa = kernel.normalisation(dimension)
+        self.particles = ParticleKernels(equation)
+        self.search = PairSearch(dimension)
+        equation_ns = namespace("equation", equation.compiled_functions())
+        bound = dict(equation=equation_ns,
+                     riemann=namespace("riemann", riemann.compiled_functions(), equation=equation_ns),
+                     reconstruction=namespace("reconstruction", reconstruction.compiled_functions(),
+                                              equation=equation_ns))
+        interaction = namespace("interaction", {"workspace": vila_workspace, "pair": vila_pair,
+                                                "particle": vila_particle}, **bound)
+        self.nacc = equation.nvar + 1 + dimension
+        self.loops = specialise(pairs, {"interaction": interaction,
+                                        "kernel": namespace("kernel", kernel.compiled_functions())},
+                                {"DIM": dimension, "NACC": self.nacc},
+                                key=equation.specialisation_key())
+        self._partial = np.empty((0, 0, self.nacc))
+        self._partial_speed = np.empty((0, 0))
+
+    def smoothing_length(self, volumes):
+        return self.parameters.sigma * volumes ** (1.0 / self.dimension)
+
+    def _workspace(self, chunks, n):
+        if self._partial.shape[0] != chunks or self._partial.shape[1] < n:
+            self._partial = np.empty((chunks, n, self.nacc))
+            self._partial_speed = np.empty((chunks, n))
+        return self._partial[:, :n], self._partial_speed[:, :n]
+
+    def rhs(self, state):
+        clock = time.perf_counter
+        start = clock()
+        n = state.size
+        h_local = self.smoothing_length(state.volumes)
+        margin = self.kernel.support * float(h_local.max())
+        margin = max(margin, self.reconstruction.stencil_radius(h_local))
+        ext = self.boundary.extend(state.positions, state.volumes, state.conserved, margin)
+        h = self.smoothing_length(ext.volumes)
+        neighbours, counts = self.search(ext.positions, h, n, self.kernel.support)
+        searched = clock()
+        context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, neighbours,
+                              counts, self.equation, self.particles.primitives)
+        recon = self.reconstruction.prepare(context)
+        reconstructed = clock()
+        data = (ext.volumes, ext.conserved, self.equation.nprim, self.dimension,
+                self.parameters.form == "consistent", self.equation.has_source, recon)
+        chunks = thread_count()
+        partial, partial_speed = self._workspace(chunks, n)
+        accumulated = np.empty((n, self.nacc))
+        speed = np.empty(n)
+        loops = self.loops
+        run_chunks(loops.pair_chunk, chunks, ext.positions, h, n, neighbours, counts,
+                   self.kappa, data, self.params, partial, partial_speed)
+        run_chunks(loops.reduce_chunk, chunks, partial, partial_speed, accumulated, speed)
+        dpositions = np.empty((n, self.dimension))
+        dvolumes = np.empty(n)
+        dextensive = np.empty((n, self.equation.nvar))
+        run_chunks(loops.particle_chunk, chunks, n, data, self.params, accumulated,
+                   dpositions, dvolumes, dextensive)
+        done = clock()
+        return Derivatives(dpositions, dvolumes, dextensive, speed,
+                           {"search": searched - start, "reconstruction": reconstructed - searched,
+                            "fluxes": done - reconstructed})
+
+
+@hookimpl
+def register_schemes(register):
+    register(Vila)
