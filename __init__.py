@@ -5,3 +5,7 @@ The repository root is this package; ``core``, ``plugins``, ``equations``,
 """
 
 __version__ = "0.1.0"
+
+from .core.simulation import Simulation  # noqa: E402
+
+__all__ = ["Simulation", "__version__"]

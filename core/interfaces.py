@@ -118,6 +118,15 @@ class Equation(Plugin):
     def compiled_functions(self) -> dict[str, Any]:
         return {name: getattr(self, name) for name in self.compiled_names}
 
+    def sample_primitives(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """Admissible primitive states ``(count, nprim)`` for the plugin checks
+        (``sphfv.core.testing``): positive variables in [0.5, 1.5], others in [-1, 1]."""
+        states = rng.uniform(-1.0, 1.0, (count, self.nprim))
+        for name in self.positive_primitives:
+            k = self.primitive_variables.index(name)
+            states[:, k] = rng.uniform(0.5, 1.5, count)
+        return states
+
     def specialisation_key(self) -> tuple:
         """What, besides the compiled functions' source, decides the compiled code."""
         return (type(self).__module__, type(self).__qualname__, self.dimension, self.nvar,

@@ -30,14 +30,23 @@ state at rest, whose faces all carry the momentum flux ``p_s``.
 Scheme: MUSCL-Hancock (Toro chapter 14) on primitive variables ``(rho, u, p)``
 with van Leer's limiter.  The half-step predictor evolves the boundary
 extrapolated values with the quasi-linear primitive equations including the
-geometric source, ``-(alpha u / r)(rho, 0, gamma p)``; a cell whose predicted
+geometric source ``-(alpha u / r)(rho, 0, gamma p)``, where ``alpha / r`` is
+replaced by its cell average ``(A_{i+1/2} - A_{i-1/2}) / V_i`` (``3 / dr``
+rather than ``4 / dr`` in the first spherical cell); a cell whose predicted
 values lose positivity falls back to first order.  Face fluxes are HLLC
 (Toro chapter 10) with Davis wave speed estimates, written so that equal
 states at rest give exactly ``(0, p, 0)``.  ``p_s`` is the mean of the two
 predicted face pressures (the half-time cell pressure, as the fluxes).
 Boundaries: a reflective wall at ``r = 0`` (no mass or energy flux) and a
-transmissive outflow at ``r = R``.  Time step ``dt = CFL dr / max(|u| + c)``
-with ``CFL = 0.8``; the last step is clipped to land on ``t``.
+transmissive outflow at ``r = R``.
+
+Time step ``dt = CFL min_i h_i / (|u_i| + c_i)`` with ``CFL = 0.8`` and the
+width ``h_i = 2 V_i / (A_{i-1/2} + A_{i+1/2})`` of the usual unstructured
+finite-volume bound: ``h_i = dr`` except near the axis, where for
+``alpha = 2`` the first cell (``h_0 = 2 dr / 3``) sees far more flux per
+volume than ``dr`` suggests, and a ``dr``-based step at CFL 0.8 lets
+round-off perturbations grow to O(0.1) once a wave focuses on the origin.
+The last step is clipped to land on ``t``.
 """
 
 import math
@@ -88,11 +97,12 @@ def _hllc(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma):
 
 
 @njit(cache=True)
-def _evolve(rho, mom, ene, r_centre, area, volume, dr, t_end, gamma, alpha, cfl):
+def _evolve(rho, mom, ene, area, volume, width, dr, t_end, gamma, cfl):
     """Advance cell averages ``rho, mom, ene`` (shape (n,)) in place to ``t_end``.
 
-    ``area`` (shape (n+1,)) holds ``r^alpha`` at the faces and ``volume``
-    (shape (n,)) the cell volumes per unit solid angle.
+    ``area`` (shape (n+1,)) holds ``r^alpha`` at the faces, ``volume``
+    (shape (n,)) the cell volumes per unit solid angle and ``width``
+    (shape (n,)) the lengths that bound the time step.
     """
     n = rho.size
     w = np.empty((3, n))
@@ -104,13 +114,15 @@ def _evolve(rho, mom, ene, r_centre, area, volume, dr, t_end, gamma, alpha, cfl)
     t = 0.0
     last = t_end <= 0.0
     while not last:
-        s_max = 0.0
+        dt = math.inf
         for i in range(n):
             u = mom[i] / rho[i]
             p = (gamma - 1.0) * (ene[i] - 0.5 * mom[i] * u)
+            if not (rho[i] > 0.0 and p > 0.0):
+                raise ValueError("radial solver lost positivity: rho or p <= 0")
             w[0, i], w[1, i], w[2, i] = rho[i], u, p
-            s_max = max(s_max, abs(u) + math.sqrt(gamma * p / rho[i]))
-        dt = cfl * dr / s_max
+            speed = abs(u) + math.sqrt(gamma * p / rho[i])
+            dt = min(dt, cfl * width[i] / speed)
         if t + dt >= t_end:
             dt = t_end - t
             last = True
@@ -127,7 +139,7 @@ def _evolve(rho, mom, ene, r_centre, area, volume, dr, t_end, gamma, alpha, cfl)
                 slope[k] = _van_leer(w[k, i] - below, above - w[k, i])
             rho_i, u_i, p_i = w[0, i], w[1, i], w[2, i]
             d_rho, d_u, d_p = slope[0], slope[1], slope[2]
-            geo = 0.5 * dt * alpha * u_i / r_centre[i]
+            geo = 0.5 * dt * u_i * (area[i + 1] - area[i]) / volume[i]
             c_rho = -half * (u_i * d_rho + rho_i * d_u) - geo * rho_i
             c_u = -half * (u_i * d_u + d_p / rho_i)
             c_p = -half * (gamma * p_i * d_u + u_i * d_p) - geo * gamma * p_i
@@ -227,7 +239,10 @@ def radial_solution(inner, outer, r0, t, gamma, radius, cells=4000, alpha=1):
     p = np.where(in_core, inner[2], outer[2])
     mom = rho * u
     ene = p / (gamma - 1.0) + 0.5 * rho * u * u
-    _evolve(rho, mom, ene, r, area, volume, dr, float(t), float(gamma), float(alpha), _CFL)
+    width = 2.0 * volume / (area[:-1] + area[1:])
+    _evolve(rho, mom, ene, area, volume, width, dr, float(t), float(gamma), _CFL)
     u = mom / rho
     p = (gamma - 1.0) * (ene - 0.5 * mom * u)
+    if not (np.all(rho > 0.0) and np.all(p > 0.0)):
+        raise ValueError("radial solver lost positivity: rho or p <= 0")
     return r, rho, u, p

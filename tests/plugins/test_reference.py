@@ -161,6 +161,19 @@ def test_radial_uniform_rest_state_stays_exactly_at_rest(alpha):
     assert p[0] == pytest.approx(2.1, rel=1e-15)
 
 
+@pytest.mark.parametrize("alpha", [1, 2])
+def test_radial_small_pressure_pulse_stays_small_after_focusing_on_axis(alpha):
+    # A 1e-8 relative step in pressure focuses on r = 0 at t ~ 0.4 and is
+    # reflected.  Measured max |u| at t = 1: 4.2e-9 (cylindrical), 2.3e-9
+    # (spherical); with a dr-based time step
+    # the first spherical cell was unstable and |u| reached 0.1.
+    r, rho, u, p = radial_solution(
+        (1.3, 0.0, 2.1 * (1 + 1e-8)), (1.3, 0.0, 2.1), 0.5, 1.0, GAMMA, 1.5, cells=400, alpha=alpha
+    )
+    assert np.max(np.abs(u)) < 1e-7
+    assert np.max(np.abs(p - 2.1)) < 1e-7
+
+
 def _planar_sod_l1_error(cells, t=0.2):
     r, rho, _, _ = radial_solution(SOD_LEFT, SOD_RIGHT, 0.5, t, GAMMA, 1.0, cells=cells, alpha=0)
     rho_exact, _, _ = sample(r, t, SOD_LEFT, SOD_RIGHT, GAMMA, x0=0.5)

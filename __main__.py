@@ -1,0 +1,5 @@
+import sys
+
+from sphfv.core.cli import main
+
+sys.exit(main())

@@ -1,0 +1,96 @@
+"""The ``sphfv`` command line.
+
+    sphfv run CONFIG [--set section.key=value ...]   run a configuration
+    sphfv restart SNAPSHOT [--set ...]               continue a run from a snapshot
+    sphfv plugins                                    everything registered, by kind
+    sphfv cases                                      the registered cases
+    sphfv plot SNAPSHOT|DIRECTORY [--field F] [--cut y=0] [-o PNG]
+
+Bad input (configuration, plugin names, values, files) exits with status 2 and a
+one-line message; a run that becomes unphysical exits with status 3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import ConfigError, UnphysicalStateError
+
+EXIT_BAD_INPUT = 2
+EXIT_UNPHYSICAL = 3
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sphfv", description="Meshless particle "
+                                     "finite-volume schemes (Vila-Ben Moussa SPH).")
+    commands = parser.add_subparsers(dest="command", required=True)
+    run = commands.add_parser("run", help="run a configuration (TOML or JSON)")
+    run.add_argument("config")
+    run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                     help="override a configuration value (repeatable)")
+    run.add_argument("--no-progress", action="store_true", help="no progress line")
+    restart = commands.add_parser("restart", help="continue a run from a snapshot")
+    restart.add_argument("snapshot")
+    restart.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    restart.add_argument("--no-progress", action="store_true")
+    commands.add_parser("plugins", help="list registered plugins by kind")
+    commands.add_parser("cases", help="list registered cases")
+    plot = commands.add_parser("plot", help="PNG of a snapshot field or cut")
+    plot.add_argument("snapshot", help="snapshot file, or a directory (its last snapshot)")
+    plot.add_argument("--field", default="rho")
+    plot.add_argument("--cut", default=None, help="e.g. y=0: particles on that line "
+                      "against the case's reference")
+    plot.add_argument("-o", "--output", default=None)
+    return parser
+
+
+def _run(simulation, progress: bool) -> int:
+    state = simulation.run(progress=progress)
+    print(f"t = {state.time:.6g} after {state.step} steps; last snapshot {simulation.last_snapshot}")
+    return 0
+
+
+def main(argv=None) -> int:
+    arguments = _parser().parse_args(argv)
+    try:
+        if arguments.command in ("run", "restart"):
+            from .simulation import Simulation
+            if arguments.command == "run":
+                simulation = Simulation.from_config(arguments.config, arguments.set)
+            else:
+                simulation = Simulation.from_snapshot(arguments.snapshot, arguments.set)
+            progress = simulation.config.output.progress and not arguments.no_progress
+            return _run(simulation, progress)
+        if arguments.command == "plugins":
+            from .registry import KINDS, default_registry
+            registry = default_registry()
+            for kind in KINDS:
+                print(f"{kind}:")
+                for name in registry.names(kind):
+                    cls = registry.get(kind, name)
+                    print(f"  {name:18s} {cls.summary()}  [{cls.__module__}]")
+            return 0
+        if arguments.command == "cases":
+            from .registry import default_registry
+            registry = default_registry()
+            for name in registry.names("case"):
+                cls = registry.get("case", name)
+                print(f"{name:12s} {cls.dimension}D  {cls.summary()}")
+            return 0
+        if arguments.command == "plot":
+            from .plot import plot_snapshot
+            print(plot_snapshot(arguments.snapshot, arguments.field, arguments.cut,
+                                arguments.output))
+            return 0
+    except ConfigError as error:
+        print(f"sphfv: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except UnphysicalStateError as error:
+        print(f"sphfv: stopped: {error}", file=sys.stderr)
+        return EXIT_UNPHYSICAL
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,352 @@
+"""Composition of a run from a validated configuration, and its time loop.
+
+A run reads top to bottom: the equation, kernel, Riemann solver and reconstruction are
+plugins named in the configuration; the scheme composes them into a right-hand side;
+the time integrator advances it with ``dt = cfl min_i V_i^(1/d) / s_i`` (``s_i`` the
+largest signal speed of particle i's pair fluxes); around the loop sit the output
+schedule, the admissibility check and the progress line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time as wallclock
+from pathlib import Path
+
+import numpy as np
+
+from .config import RunConfig, load_config, read_source
+from .errors import ConfigError, UnphysicalStateError
+from .interfaces import Domain, InitialParticles, Snapshot
+from .particles import ParticleKernels
+from .registry import default_registry
+from .state import ParticleState
+
+# Relative slack when comparing simulated times, so that round-off in the sum of time
+# steps does not leave a vanishing last step.
+TIME_TOLERANCE = 1e-12
+
+
+class Simulation:
+    """A composed run: components, state and output schedule.
+
+    Build one with :meth:`from_config`, :meth:`from_particles` or :meth:`from_snapshot`;
+    :meth:`run` advances it to ``[integrator] t_end``; :attr:`state` is the current
+    :class:`~sphfv.core.state.ParticleState`.
+    """
+
+    def __init__(self, config: RunConfig, state: ParticleState, *, registry=None,
+                 case=None, snapshot_index: int = 0, next_output_time: float | None = None):
+        self.registry = registry or default_registry()
+        self.config = config
+        self.case = case
+        dimension = state.dimension
+        get = self.registry.get
+        self.equation = get("equation", config.equation.name)(config.equation.parameters, dimension)
+        self.kernel = get("kernel", config.kernel.name)(config.kernel.parameters)
+        self.riemann = get("riemann", config.riemann.name)(config.riemann.parameters)
+        self.reconstruction = get("reconstruction", config.reconstruction.name)(
+            config.reconstruction.parameters)
+        self.domain = self._domain(config, dimension)
+        boundary = "periodic" if any(self.domain.periodic) else config.domain.boundary
+        self.boundary = get("boundary", boundary)(None, self.domain)
+        self.integrator = get("integrator", config.integrator.name)(config.integrator.parameters)
+        self.writer = get("writer", config.output.name)(config.output.parameters,
+                                                        config.output.directory)
+        self.scheme = get("scheme", config.scheme.name)(
+            config.scheme.parameters, equation=self.equation, kernel=self.kernel,
+            riemann=self.riemann, reconstruction=self.reconstruction, boundary=self.boundary,
+            dimension=dimension)
+        self.particle_kernels = ParticleKernels(self.equation)
+        self.state = state
+        self.snapshot_index = snapshot_index
+        every = config.output.every
+        self.next_output_time = (next_output_time if next_output_time is not None
+                                 else (state.time + every if every > 0 else math.inf))
+        self.timings: dict[str, float] = {}
+        self.last_snapshot: str | None = None
+        self._check_initial_state()
+
+    @staticmethod
+    def _domain(config: RunConfig, dimension: int) -> Domain:
+        section = config.domain
+        periodic = section.periodic_axes(dimension)
+        for key in ("lower", "upper"):
+            value = getattr(section, key)
+            if value is not None and len(value) != dimension:
+                raise ConfigError(f"[domain] {key}: {len(value)} entries for a "
+                                  f"{dimension}-dimensional run")
+        if section.lower is not None and section.upper is not None:
+            if any(lo >= hi for lo, hi in zip(section.lower, section.upper)):
+                raise ConfigError("[domain] lower must be below upper on every axis")
+        lower = tuple(section.lower) if section.lower is not None else None
+        upper = tuple(section.upper) if section.upper is not None else None
+        return Domain(dimension, lower, upper, periodic)
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def from_config(cls, source, overrides=(), registry=None) -> "Simulation":
+        """A run of the case named in ``[case]`` of a TOML/JSON file or dict."""
+        registry = registry or default_registry()
+        config = load_config(source, overrides, registry)
+        if config.case is None:
+            raise ConfigError("[case] is required unless the particles are given "
+                              "(Simulation.from_particles)")
+        case_class = registry.get("case", config.case.name)
+        case = case_class(config.case.parameters, config.case.dx)
+        equation = registry.get("equation", config.equation.name)(
+            config.equation.parameters, case_class.dimension)
+        particles = case.particles(equation)
+        state = state_from_particles(particles, equation)
+        return cls(config, state, registry=registry, case=case)
+
+    @classmethod
+    def from_particles(cls, source, positions, volumes, primitives, overrides=(),
+                       registry=None) -> "Simulation":
+        """A run of the user's particles: ``positions (N, d)``, ``volumes (N,)`` and
+        primitive fields by name (``{"rho": ..., "vx": ..., "p": ...}``, arrays (N,)
+        or scalars); ``source`` is a configuration without ``[case]``."""
+        registry = registry or default_registry()
+        config = load_config(source, overrides, registry)
+        positions = np.asarray(positions, float)
+        if positions.ndim != 2:
+            raise ConfigError(f"positions must have shape (N, d), got {positions.shape}")
+        equation = registry.get("equation", config.equation.name)(
+            config.equation.parameters, positions.shape[1])
+        state = state_from_particles(InitialParticles(positions, volumes, primitives), equation)
+        return cls(config, state, registry=registry)
+
+    @classmethod
+    def from_snapshot(cls, path, overrides=(), registry=None) -> "Simulation":
+        """Continue a run from one of its snapshots; the snapshot's configuration is
+        used, with ``overrides`` (``section.key=value``) applied."""
+        from ..plugins.writers import read_snapshot
+
+        registry = registry or default_registry()
+        if not Path(path).is_file():
+            raise ConfigError(f"snapshot {str(path)!r} does not exist")
+        data = read_snapshot(path)
+        attributes = data["attributes"]
+        config = load_config(json.loads(attributes["config"]), overrides, registry)
+        state = ParticleState(data["position"], data["volume"], data["conserved"], data["id"],
+                              float(attributes["time"]), int(attributes["step"]))
+        case = None
+        if config.case is not None:
+            case = registry.get("case", config.case.name)(config.case.parameters, config.case.dx)
+        next_output = float(attributes["next_output_time"])
+        simulation = cls(config, state, registry=registry, case=case,
+                         snapshot_index=int(attributes["index"]) + 1,
+                         next_output_time=next_output)
+        if hasattr(simulation.writer, "resume") and Path(path).parent == Path(config.output.directory):
+            simulation.writer.resume(int(attributes["index"]))
+        return simulation
+
+    # ------------------------------------------------------------------ checks
+    def _check_initial_state(self) -> None:
+        i, quantity, value = self.particle_kernels.first_inadmissible(self.state.volumes,
+                                                                      self.state.conserved)
+        if i >= 0:
+            where = ", ".join(f"{v:g}" for v in self.state.positions[i])
+            raise ConfigError(f"initial state: {quantity} must be positive and finite, "
+                              f"got {value:g} at particle {int(self.state.ids[i])} ({where})")
+
+    # ------------------------------------------------------------------ output
+    def primitives(self, state: ParticleState | None = None) -> np.ndarray:
+        """Primitive variables (N, nprim) of a state (default: the current one)."""
+        state = state or self.state
+        return self.particle_kernels.primitives(state.conserved)
+
+    def write_snapshot(self, state: ParticleState | None = None, *, name: str | None = None,
+                       reason: str | None = None) -> str:
+        """Write a snapshot of ``state`` and return its path."""
+        state = state or self.state
+        attributes = {"next_output_time": self.next_output_time, "dimension": state.dimension,
+                      "sphfv_version": _version()}
+        if reason:
+            attributes["reason"] = reason
+        snapshot = Snapshot(self.snapshot_index, state, self.equation.variables,
+                            self.equation.primitive_variables, self.primitives(state),
+                            self.config.to_json(), attributes)
+        if name is None:
+            path = self.writer.write(snapshot)
+            self.snapshot_index += 1
+        else:
+            from ..plugins.writers import write_snapshot_file
+            path = str(Path(self.config.output.directory) / name)
+            write_snapshot_file(Path(path), snapshot)
+        return path
+
+    # ------------------------------------------------------------------ time loop
+    def _choose_dt(self, state: ParticleState, derivatives) -> float:
+        cfl = self.config.integrator.cfl
+        speed = derivatives.signal_speed
+        moving = speed > 0.0
+        spacing = state.volumes[moving] ** (1.0 / state.dimension)
+        dt = cfl * float(np.min(spacing / speed[moving])) if np.any(moving) else math.inf
+        limit = min(self.config.integrator.t_end, self.next_output_time) - state.time
+        return min(dt, limit)
+
+    def _sort_by_cell(self) -> None:
+        state = self.state
+        search = self.scheme.search if hasattr(self.scheme, "search") else None
+        if search is None or state.size < 2:
+            return
+        h = self.scheme.smoothing_length(state.volumes)
+        lower, cell, ncells = search.grid(state.positions, self.kernel.support * float(h.max()))
+        keys = np.empty(state.size, np.int64)
+        search.compiled.cell_keys(state.positions, lower, 1.0 / cell, ncells, keys)
+        _, order = search.compiled.counting_sort(keys, int(np.prod(ncells)))
+        state.permute(order)
+
+    def run(self, progress: bool = False) -> ParticleState:
+        """Advance to ``[integrator] t_end`` (or ``max_steps``), writing snapshots.
+
+        If the state becomes inadmissible the run stops with UnphysicalStateError; the
+        state at the start of the failing step is kept as ``last_good.h5``.
+        """
+        t_end = self.config.integrator.t_end
+        max_steps = self.config.integrator.max_steps
+        reporter = Progress(t_end, self.state.size) if progress else None
+        if self.snapshot_index == 0:
+            self.last_snapshot = self.write_snapshot()
+        steps = 0
+        start = wallclock.perf_counter()
+        while self.state.time < t_end * (1 - TIME_TOLERANCE) - TIME_TOLERANCE:
+            if max_steps is not None and steps >= max_steps:
+                break
+            self._sort_by_cell()
+            previous = self.state
+            new, dt = self.integrator.step(previous, self.scheme, self._choose_dt)
+            self.boundary.wrap(new.positions)
+            self._check(previous, new, dt)
+            self.state = new
+            steps += 1
+            if self.state.time >= self.next_output_time * (1 - TIME_TOLERANCE):
+                self.next_output_time += self.config.output.every
+                if self.state.time < t_end * (1 - TIME_TOLERANCE):
+                    self.last_snapshot = self.write_snapshot()
+            if reporter:
+                reporter.update(self.state.time, self.state.step)
+        self.timings["run"] = wallclock.perf_counter() - start
+        self.timings["steps"] = steps
+        self.last_snapshot = self.write_snapshot()
+        if reporter:
+            reporter.close()
+        return self.state
+
+    def _check(self, previous: ParticleState, new: ParticleState, dt: float) -> None:
+        i, quantity, value = self.particle_kernels.first_inadmissible(new.volumes, new.conserved)
+        if i < 0 and math.isfinite(dt) and dt > 0:
+            return
+        kept = self.write_snapshot(previous, name="last_good.h5",
+                                   reason=f"state before the failing step {new.step}")
+        if i < 0:
+            message = (f"time step {dt!r} at t = {previous.time:.6g} (step {previous.step}) "
+                       f"is not positive and finite; last good state kept in {kept}")
+            raise UnphysicalStateError(message, time=previous.time, step=previous.step,
+                                       particle_id=-1, position=(), quantity="dt",
+                                       value=float(dt), last_good=kept)
+        position = tuple(float(v) for v in new.positions[i])
+        where = ", ".join(f"{v:.6g}" for v in position)
+        message = (f"unphysical state at t = {new.time:.6g} (step {new.step}): {quantity} = "
+                   f"{value:.6g} at particle {int(new.ids[i])} ({where}); last good state "
+                   f"(t = {previous.time:.6g}) kept in {kept}")
+        raise UnphysicalStateError(message, time=new.time, step=new.step,
+                                   particle_id=int(new.ids[i]), position=position,
+                                   quantity=quantity, value=value, last_good=kept)
+
+
+def state_from_particles(particles: InitialParticles, equation) -> ParticleState:
+    """A ParticleState from positions, volumes and named primitive fields, checked."""
+    positions = np.ascontiguousarray(particles.positions, dtype=float)
+    if positions.ndim != 2 or positions.shape[1] != equation.dimension:
+        raise ConfigError(f"positions must have shape (N, {equation.dimension}), "
+                          f"got {positions.shape}")
+    count = positions.shape[0]
+    if count == 0:
+        raise ConfigError("no particles")
+    volumes = np.ascontiguousarray(np.broadcast_to(np.asarray(particles.volumes, float),
+                                                   (count,)))
+    given = dict(particles.primitives)
+    names = equation.primitive_variables
+    missing = [n for n in names if n not in given]
+    unknown = [n for n in given if n not in names]
+    if missing or unknown:
+        raise ConfigError(f"primitive fields: missing {missing}, unknown {unknown}; "
+                          f"{equation.name} needs {', '.join(names)}")
+    primitive = np.empty((count, len(names)))
+    for k, name in enumerate(names):
+        value = np.asarray(given[name], float)
+        if value.shape not in ((), (count,)):
+            raise ConfigError(f"primitive field {name!r} has shape {value.shape}, "
+                              f"expected ({count},) or a scalar")
+        primitive[:, k] = value
+    for name in equation.positive_primitives:
+        column = primitive[:, names.index(name)]
+        bad = np.nonzero(~(column > 0))[0]
+        if bad.size:
+            i = int(bad[0])
+            where = ", ".join(f"{v:g}" for v in positions[i])
+            raise ConfigError(f"initial state: {name} must be positive, got {column[i]:g} "
+                              f"at particle {i} ({where})")
+    if not np.all(volumes > 0):
+        i = int(np.nonzero(~(volumes > 0))[0][0])
+        raise ConfigError(f"initial state: volume must be positive, got {volumes[i]:g} "
+                          f"at particle {i}")
+    conserved = ParticleKernels(equation).conserved(primitive)
+    return ParticleState(positions, volumes, conserved, np.arange(count, dtype=np.int64))
+
+
+class Progress:
+    """A one-line progress report on stderr: simulated time, step, particle updates/s."""
+
+    def __init__(self, t_end: float, particles: int, stream=None, interval: float = 0.5):
+        self.t_end, self.particles = t_end, particles
+        self.stream = stream or sys.stderr
+        self.interval = interval
+        self.start = self.last = wallclock.perf_counter()
+        self.steps = 0
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def update(self, time: float, step: int) -> None:
+        self.steps += 1
+        now = wallclock.perf_counter()
+        if now - self.last < (self.interval if self.tty else 10.0):
+            return
+        self.last = now
+        self._print(time, step, now)
+
+    def _print(self, time, step, now):
+        rate = self.steps * self.particles / max(now - self.start, 1e-9)
+        width = 30
+        filled = int(width * min(time / self.t_end, 1.0)) if self.t_end > 0 else width
+        bar = "#" * filled + "-" * (width - filled)
+        line = (f"[{bar}] t = {time:.5g} / {self.t_end:.5g}  step {step}  "
+                f"{rate:.3g} particle updates/s")
+        self.stream.write(("\r" + line) if self.tty else (line + "\n"))
+        self.stream.flush()
+
+    def close(self) -> None:
+        self._print_final()
+
+    def _print_final(self):
+        now = wallclock.perf_counter()
+        self.last = now
+        self.stream.write("\r" if self.tty else "")
+        self._print_line_end(now)
+
+    def _print_line_end(self, now):
+        rate = self.steps * self.particles / max(now - self.start, 1e-9)
+        self.stream.write(f"done: {self.steps} steps in {now - self.start:.3g} s, "
+                          f"{rate:.3g} particle updates/s\n")
+        self.stream.flush()
+
+
+def _version() -> str:
+    from .. import __version__
+    return __version__
+
+
+__all__ = ["Simulation", "state_from_particles", "read_source"]

@@ -1,0 +1,100 @@
+"""Circular blast waves EP1 and EP2 (paper section 3.1, Tables 1-2).
+
+Particles fill the circle of radius 1.5 on a regular, radially symmetric lattice:
+rings at r_k = (k - 1/2) dx, k = 1..K, K = round(1.5/dx), each with
+n_k = round(2 pi r_k / dx) equally spaced particles (every other ring rotated by half a
+spacing) of volume 2 pi r_k dx / n_k, so the volumes add up to pi 1.5^2 exactly. The
+state is the inner one for r <= 0.5. The reference is the 1D radial Euler solution with
+the geometric source term (Toro 17.5), ``sphfv.plugins.reference.radial``.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from pydantic import Field
+
+from ...core.hookspecs import hookimpl
+from ...core.interfaces import Case, InitialParticles, PluginParameters
+from ..reference.radial import radial_solution
+
+RADIUS = 1.5
+INNER_RADIUS = 0.5
+
+
+def ring_lattice(dx: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (N, 2) and volumes (N,) of the radially symmetric lattice."""
+    rings = int(round(radius / dx))
+    width = radius / rings
+    positions, volumes = [], []
+    for k in range(1, rings + 1):
+        r = (k - 0.5) * width
+        count = max(1, int(round(2.0 * np.pi * r / width)))
+        angle = (np.arange(count) + 0.5 * (k % 2)) * (2.0 * np.pi / count)
+        positions.append(np.column_stack([r * np.cos(angle), r * np.sin(angle)]))
+        volumes.append(np.full(count, 2.0 * np.pi * r * width / count))
+    return np.concatenate(positions), np.concatenate(volumes)
+
+
+@lru_cache(maxsize=16)
+def _radial(inner, outer, time, gamma, cells):
+    return radial_solution(inner, outer, INNER_RADIUS, time, gamma, RADIUS, cells, 1)
+
+
+class _BlastWave(Case):
+    dimension = 2
+    inner: tuple[float, float, float]
+    outer: tuple[float, float, float]
+    t_end: float
+
+    class Parameters(PluginParameters):
+        reference_cells: int = Field(4000, ge=100, description="cells of the radial reference")
+
+    @classmethod
+    def defaults(cls):
+        return {"case": {"dx": 0.02}, "equation": {"name": "euler", "gamma": 1.4},
+                "integrator": {"t_end": cls.t_end}}
+
+    def particles(self, equation):
+        positions, volumes = ring_lattice(self.dx, RADIUS)
+        inside = np.hypot(positions[:, 0], positions[:, 1]) <= INNER_RADIUS
+        return InitialParticles(positions, volumes, {
+            "rho": np.where(inside, self.inner[0], self.outer[0]), "vx": 0.0, "vy": 0.0,
+            "p": np.where(inside, self.inner[2], self.outer[2])})
+
+    def reference(self, equation, time, positions):
+        r_grid, rho, u, p = _radial(self.inner, self.outer, float(time),
+                                    float(equation.parameters.gamma),
+                                    self.parameters.reference_cells)
+        r = np.hypot(positions[:, 0], positions[:, 1])
+        radial_velocity = np.interp(r, r_grid, u)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = np.where(r > 0, positions[:, 0] / r, 0.0)
+            sin = np.where(r > 0, positions[:, 1] / r, 0.0)
+        return {"rho": np.interp(r, r_grid, rho), "vx": radial_velocity * cos,
+                "vy": radial_velocity * sin, "p": np.interp(r, r_grid, p)}
+
+
+class EP1(_BlastWave):
+    """Circular blast wave EP1: (1, 0, 0, 1) inside r = 0.5, (0.125, 0, 0, 0.1) outside."""
+
+    name = "ep1"
+    inner = (1.0, 0.0, 1.0)
+    outer = (0.125, 0.0, 0.1)
+    t_end = 0.2
+
+
+class EP2(_BlastWave):
+    """Circular blast wave EP2: (3, 0, 0, 1000) inside r = 0.5, (2, 0, 0, 0.1) outside."""
+
+    name = "ep2"
+    inner = (3.0, 0.0, 1000.0)
+    outer = (2.0, 0.0, 0.1)
+    t_end = 0.02
+
+
+@hookimpl
+def register_cases(register):
+    register(EP1)
+    register(EP2)

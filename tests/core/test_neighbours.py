@@ -1,0 +1,30 @@
+"""The cell-list search finds exactly the pairs within reach, each local pair once."""
+
+import numpy as np
+import pytest
+
+from sphfv.core.neighbours import PairSearch, brute_force_pairs
+
+
+@pytest.mark.parametrize("dimension", [1, 2, 3])
+def test_half_lists_hold_every_pair_within_reach_exactly_once(dimension):
+    rng = np.random.default_rng(dimension)
+    n_local, n_ghost = 400, 60
+    positions = rng.random((n_local + n_ghost, dimension))
+    h = (0.02 if dimension == 1 else 0.08) * (0.5 + rng.random(n_local + n_ghost))
+    search = PairSearch(dimension)
+    neighbours, counts = search(positions, h, n_local, 2.0)
+    found = []
+    for i in range(n_local):
+        for j in neighbours[i, :counts[i]]:
+            j = int(j)
+            found.append((min(i, j), max(i, j)) if j < n_local else (i, j))
+    assert len(found) == len(set(found)), "a pair appears twice"
+    assert set(found) == brute_force_pairs(positions, h, n_local, 2.0)
+
+
+def test_capacity_grows_when_a_list_overflows():
+    positions = np.random.default_rng(0).random((300, 2)) * 0.1
+    search = PairSearch(2)
+    neighbours, counts = search(positions, np.full(300, 0.1), 300, 2.0)
+    assert counts.max() > 8 and neighbours.shape[1] >= counts.max()

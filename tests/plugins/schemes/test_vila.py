@@ -1,0 +1,83 @@
+"""What each form of the Vila scheme promises, on randomly perturbed particles.
+
+conservative: total mass, momentum, energy and volume are constant to round-off in a
+periodic box; consistent: a uniform moving state stays uniform (free-stream
+preservation), with periodic and with free boundaries.
+"""
+
+import numpy as np
+import pytest
+
+from sphfv import Simulation
+
+
+def perturbed_lattice(count, dimension, rng, amplitude=0.25):
+    axis = (np.arange(count) + 0.5) / count
+    grid = np.stack(np.meshgrid(*([axis] * dimension), indexing="ij"), -1).reshape(-1, dimension)
+    grid += rng.uniform(-amplitude, amplitude, grid.shape) / count
+    volumes = np.full(grid.shape[0], 1.0 / grid.shape[0]) * rng.uniform(0.8, 1.2, grid.shape[0])
+    return grid, volumes
+
+
+def config(tmp_path, form, periodic, dimension, integrator="rk3", steps=8):
+    return {"scheme": {"form": form},
+            "integrator": {"name": integrator, "t_end": 1.0, "max_steps": steps},
+            "domain": {"lower": [0.0] * dimension, "upper": [1.0] * dimension,
+                       "periodic": periodic},
+            "output": {"directory": str(tmp_path), "progress": False}}
+
+
+def totals(state):
+    extensive = state.volumes[:, None] * state.conserved
+    return np.concatenate([extensive.sum(axis=0), [state.volumes.sum()]])
+
+
+@pytest.mark.parametrize("dimension,integrator", [(1, "rk3"), (2, "rk3"), (2, "euler")])
+def test_conservative_form_conserves_mass_momentum_energy_and_volume(tmp_path, dimension,
+                                                                       integrator):
+    rng = np.random.default_rng(7)
+    positions, volumes = perturbed_lattice(60 if dimension == 1 else 16, dimension, rng)
+    n = positions.shape[0]
+    primitives = {"rho": rng.uniform(0.5, 2.0, n), "p": rng.uniform(0.5, 2.0, n),
+                  "vx": rng.uniform(-0.5, 0.5, n)}
+    if dimension == 2:
+        primitives["vy"] = rng.uniform(-0.5, 0.5, n)
+    simulation = Simulation.from_particles(config(tmp_path, "conservative", True, dimension,
+                                                  integrator), positions, volumes, primitives)
+    before = totals(simulation.state)
+    simulation.run()
+    after = totals(simulation.state)
+    assert simulation.state.step == 8
+    scale = np.maximum(np.abs(before), np.abs(before).max())
+    assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
+
+
+@pytest.mark.parametrize("dimension,periodic", [(1, True), (2, True), (2, False)])
+def test_consistent_form_keeps_a_uniform_moving_state_uniform(tmp_path, dimension, periodic):
+    rng = np.random.default_rng(11)
+    positions, volumes = perturbed_lattice(60 if dimension == 1 else 16, dimension, rng)
+    velocity = {"vx": 0.7, "vy": -0.4}
+    primitives = {"rho": 1.3, "p": 0.8, **{k: velocity[k] for k in ["vx", "vy"][:dimension]}}
+    simulation = Simulation.from_particles(config(tmp_path, "consistent", periodic, dimension),
+                                           positions, volumes, primitives)
+    start = simulation.state.copy()
+    simulation.run()
+    state = simulation.state
+    assert np.max(np.abs(state.conserved - start.conserved)) <= 1e-12 * np.abs(start.conserved).max()
+    order = np.argsort(state.ids)
+    assert np.max(np.abs(state.volumes[order] / start.volumes - 1.0)) <= 1e-12
+    if not periodic:
+        shift = np.array([velocity[k] for k in ["vx", "vy"][:dimension]]) * state.time
+        assert np.max(np.abs(state.positions[order] - start.positions - shift)) <= 1e-12
+
+
+def test_conservative_form_is_not_free_stream_preserving_on_disordered_particles(tmp_path):
+    """The price of exact conservation (NOTES.md): a uniform state does not stay uniform."""
+    rng = np.random.default_rng(11)
+    positions, volumes = perturbed_lattice(16, 2, rng)
+    simulation = Simulation.from_particles(config(tmp_path, "conservative", True, 2),
+                                           positions, volumes,
+                                           {"rho": 1.3, "p": 0.8, "vx": 0.7, "vy": -0.4})
+    start = simulation.state.conserved.copy()
+    simulation.run()
+    assert np.max(np.abs(simulation.state.conserved - start)) > 1e-6
