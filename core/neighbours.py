@@ -67,7 +67,7 @@ def _neighbour_cell(key, offset, ncells):
     return result
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
                local_start, local_order, ghost_start, ghost_order, forward, full,
                neighbours, counts):

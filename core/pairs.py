@@ -25,7 +25,7 @@ DIM = 0
 NACC = 0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, counts, kappa,
                data, params, partial, partial_speed):
     """Chunk c of the pair sums: pairs owned by particles c*N/chunks .. (c+1)*N/chunks.
@@ -79,7 +79,7 @@ def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, coun
         partial_speed[c, i] = speed_i
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def reduce_chunk(c, chunks, partial, partial_speed, accumulated, speed):
     """Sum the chunks' partial sums (in chunk order) and take the largest speeds."""
     n_local = accumulated.shape[0]
@@ -95,7 +95,7 @@ def reduce_chunk(c, chunks, partial, partial_speed, accumulated, speed):
         speed[i] = fastest
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def particle_chunk(c, chunks, n_local, data, params, accumulated, dpositions, dvolumes,
                    dextensive):
     """The per-particle part of the right-hand side, from the accumulated pair sums."""

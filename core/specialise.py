@@ -13,7 +13,12 @@ everything that decides the machine code (the template, the source files of ever
 function bound, the constants, numba's and Python's versions), imports it, binds the
 names, and lets numba's own ``cache=True`` serve every later process from that file.
 Plugin functions are inlined (``inline='always'``) into the loop, together with the
-compiled helpers they call, so that no call boundary is left in a hot loop.
+compiled helpers they call, so that no call boundary is left in a hot loop. Everything
+is compiled with ``error_model='numpy'``: with Python's error model every division
+carries a ZeroDivisionError branch, and those exception exits stop numba from pruning
+the reference counting of array arguments (measured: the Rusanov flux took 164 ns
+instead of 20 ns per call). A division by zero gives inf or NaN instead, which the
+admissibility check after every step reports.
 
 The cache directory is ``$SPHFV_CACHE_DIR``, else ``$XDG_CACHE_HOME/sphfv``, else
 ``~/.cache/sphfv``. A plugin's source files are part of the hash; a change in a file it
@@ -78,7 +83,7 @@ def _inline_copy(function: Any, extra_globals: dict[str, Any], memo: dict, sourc
     copy.__qualname__ = python.__qualname__
     copy.__module__ = python.__module__
     copy.__doc__ = python.__doc__
-    dispatcher = numba.njit(inline="always")(copy)
+    dispatcher = numba.njit(inline="always", error_model="numpy")(copy)
     memo[key] = dispatcher
     sources.add(python.__code__.co_filename)
     for name in python.__code__.co_names:
