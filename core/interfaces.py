@@ -173,17 +173,23 @@ class RiemannSolver(Plugin):
 class Reconstruction(Plugin):
     """States of each particle at the midpoints of its pairs.
 
-    ``prepare(context)`` runs once per right-hand side and returns a tuple of arrays (the
-    reconstruction data, over local and ghost particles). The compiled function
-    ``midpoint_state(data, i, normal, distance, params, q_out, w_out)`` writes particle
-    i's conserved and primitive state at ``r_i + distance * normal``.
+    ``prepare(context, out)`` runs once per right-hand side and writes the
+    reconstruction's data, ``columns(equation)`` numbers per particle, into the rows of
+    ``out (M, columns)`` for every local and ghost particle. The compiled function
+    ``midpoint_state(fields, column, i, normal, distance, params, q_out, w_out)`` reads
+    particle i's data from ``fields[i, column:]`` and writes its conserved ``(nvar,)``
+    and primitive ``(nprim,)`` state at ``r_i + distance * normal``.
     """
 
     compiled_names: ClassVar[tuple[str, ...]] = ("midpoint_state",)
 
     @abstractmethod
-    def prepare(self, context: "PairContext") -> tuple:
-        """Reconstruction data for every local and ghost particle."""
+    def columns(self, equation: Equation) -> int:
+        """Numbers of reconstruction data per particle."""
+
+    @abstractmethod
+    def prepare(self, context: "PairContext", out: np.ndarray) -> None:
+        """Write the reconstruction data of every local and ghost particle into ``out``."""
 
     def stencil_radius(self, smoothing_length: np.ndarray) -> float:
         """The largest distance at which a particle's reconstruction reads neighbours."""

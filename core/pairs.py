@@ -1,17 +1,30 @@
 """The pair loop: every symmetric pair interaction of a scheme runs through it.
 
-A template (see ``sphfv.core.specialise``): ``interaction`` (a scheme's compiled pair and
-particle functions), ``kernel`` and the constants ``DIM`` and ``NACC`` (accumulated
-quantities per particle) are bound per specialisation.
+A template (see ``sphfv.core.specialise``): ``interaction`` (a scheme's compiled
+``pair`` and ``particle`` functions), ``kernel`` and the constants ``DIM``, ``NVAR``,
+``NPRIM`` and ``NACC`` (accumulated quantities per particle) are bound per
+specialisation.
 
 For each pair (i, j) of the half lists the loop computes the geometry (unit vector
 ``n_ij = (r_j - r_i)/|r_j - r_i|``, ``h_ij = (h_i + h_j)/2`` and the kernel gradient
 magnitude ``|grad_i W_ij| = -kappa_d f'(r/h_ij) / h_ij^(d+1)``, so that
-``grad_i W_ij = |grad_i W_ij| n_ij``) and calls
-``interaction.pair(data, params, i, j, normal, r, grad_w, work, out_i, out_j)``, which
-returns the pair's signal speed and writes what the pair adds to particle i's and to
-particle j's accumulators. Sums are collected per chunk of particles (one chunk per
-thread) and added in a fixed order, so results do not depend on thread scheduling.
+``grad_i W_ij = |grad_i W_ij| n_ij``) and calls ::
+
+    interaction.pair(fields, settings, params, i, j, normal, r, grad_w,
+                     q_minus, w_minus, q_plus, w_plus, scratch_minus, scratch_plus,
+                     flux, vector, out_i, out_j) -> signal speed
+
+which writes what the pair adds to particle i's and to particle j's accumulators
+(``out_i``, ``out_j``, length NACC). ``fields (M, F)`` holds the scheme's per-particle
+data, one row per particle (a pair reads all of j's data from one row);
+``settings`` is a tuple of scalars. The scratch vectors (``q_*`` and ``flux`` of
+length NVAR, ``w_*`` NPRIM, ``scratch_*`` max(NVAR, NPRIM, DIM), ``vector`` DIM) are
+allocated once per chunk and passed one by one: a tuple of arrays unpacked in every
+pair costs a reference-count update per array that numba cannot prune (measured
+5.3 against 0.8 microseconds per particle).
+
+Sums are collected per chunk of particles and added in chunk order, so results do not
+depend on thread scheduling.
 """
 
 from __future__ import annotations
@@ -22,12 +35,14 @@ from numba import njit
 interaction = None
 kernel = None
 DIM = 0
+NVAR = 0
+NPRIM = 0
 NACC = 0
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, counts, kappa,
-               data, params, partial, partial_speed):
+               fields, settings, params, partial, partial_speed):
     """Chunk c of the pair sums: pairs owned by particles c*N/chunks .. (c+1)*N/chunks.
 
     Writes what those pairs add to every particle into ``partial[c] (n_local, NACC)``
@@ -35,7 +50,15 @@ def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, coun
     """
     first = c * n_local // chunks
     last = (c + 1) * n_local // chunks
-    work = interaction.workspace(data)
+    nscratch = max(NVAR, NPRIM, DIM)
+    q_minus = np.empty(NVAR)
+    q_plus = np.empty(NVAR)
+    w_minus = np.empty(NPRIM)
+    w_plus = np.empty(NPRIM)
+    scratch_minus = np.empty(nscratch)
+    scratch_plus = np.empty(nscratch)
+    flux = np.empty(NVAR)
+    vector = np.empty(DIM)
     normal = np.empty(DIM)
     out_i = np.empty(NACC)
     out_j = np.empty(NACC)
@@ -64,7 +87,9 @@ def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, coun
             for a in range(DIM):
                 scale *= inverse_h
             grad_w = -scale * kernel.shape_derivative(r * inverse_h)
-            s = interaction.pair(data, params, i, j, normal, r, grad_w, work, out_i, out_j)
+            s = interaction.pair(fields, settings, params, i, j, normal, r, grad_w,
+                                 q_minus, w_minus, q_plus, w_plus, scratch_minus,
+                                 scratch_plus, flux, vector, out_i, out_j)
             for k in range(NACC):
                 sum_i[k] += out_i[k]
             if s > speed_i:
@@ -96,10 +121,17 @@ def reduce_chunk(c, chunks, partial, partial_speed, accumulated, speed):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def particle_chunk(c, chunks, n_local, data, params, accumulated, dpositions, dvolumes,
-                   dextensive):
-    """The per-particle part of the right-hand side, from the accumulated pair sums."""
-    work = interaction.workspace(data)
+def particle_chunk(c, chunks, n_local, conserved, fields, settings, params, accumulated,
+                   dpositions, dvolumes, dextensive):
+    """The per-particle part of the right-hand side, from the accumulated pair sums:
+    ``interaction.particle(conserved, fields, settings, params, i, accumulated, q, w,
+    scratch, flux, source, vector, dpositions, dvolumes, dextensive)``."""
+    q = np.empty(NVAR)
+    w = np.empty(NPRIM)
+    scratch = np.empty(max(NVAR, NPRIM, DIM))
+    flux = np.empty(NVAR)
+    source = np.empty(NVAR)
+    vector = np.empty(DIM)
     for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
-        interaction.particle(data, params, i, accumulated[i], work, dpositions[i],
-                             dvolumes, dextensive[i])
+        interaction.particle(conserved, fields, settings, params, i, accumulated, q, w,
+                             scratch, flux, source, vector, dpositions, dvolumes, dextensive)

@@ -13,12 +13,12 @@ from ..core.interfaces import PairContext, Reconstruction
 
 
 @njit(cache=True)
-def constant_midpoint_state(data, i, normal, distance, params, q_out, w_out):
-    conserved, primitive = data
-    for v in range(q_out.shape[0]):
-        q_out[v] = conserved[i, v]
+def constant_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out):
+    nvar = q_out.shape[0]
+    for v in range(nvar):
+        q_out[v] = fields[i, column + v]
     for v in range(w_out.shape[0]):
-        w_out[v] = primitive[i, v]
+        w_out[v] = fields[i, column + nvar + v]
 
 
 class FirstOrder(Reconstruction):
@@ -27,10 +27,13 @@ class FirstOrder(Reconstruction):
     name = "first-order"
     midpoint_state = staticmethod(constant_midpoint_state)
 
-    def prepare(self, context: PairContext) -> tuple:
-        primitive = np.empty((context.conserved.shape[0], context.equation.nprim))
-        context.primitives(context.conserved, primitive)
-        return (context.conserved, primitive)
+    def columns(self, equation) -> int:
+        return equation.nvar + equation.nprim
+
+    def prepare(self, context: PairContext, out: np.ndarray) -> None:
+        nvar = context.equation.nvar
+        out[:, :nvar] = context.conserved
+        out[:, nvar:] = context.primitives(context.conserved)
 
 
 @hookimpl

@@ -37,28 +37,27 @@ from ...core.threads import run_chunks, thread_count
 
 equation = riemann = reconstruction = None  # bound per specialisation
 
+# Below this many particles one thread does the whole loop: the cost of handing work to
+# a second thread is larger than the work.
+PARALLEL_THRESHOLD = 4096
 
-@njit(cache=True)
-def vila_workspace(data):
-    volumes, conserved, nprim, dimension, consistent, has_source, recon = data
-    nvar = conserved.shape[1]
-    scratch = max(nvar, dimension)
-    return (np.empty(nvar), np.empty(nprim), np.empty(nvar), np.empty(nprim),
-            np.empty(scratch), np.empty(scratch), np.empty(nvar), np.empty(nvar),
-            np.empty(dimension))
+
+VOLUME = 0  # column of the volume in the fields array; the reconstruction's data follow
+RECONSTRUCTION = 1
 
 
 @njit(cache=True)
-def vila_pair(data, params, i, j, normal, r, grad_w, work, out_i, out_j):
-    volumes, conserved, nprim, dimension, consistent, has_source, recon = data
-    q_minus, w_minus, q_plus, w_plus, scratch_minus, scratch_plus, flux, source, vector = work
-    reconstruction.midpoint_state(recon, i, normal, 0.5 * r, params, q_minus, w_minus)
-    reconstruction.midpoint_state(recon, j, normal, -0.5 * r, params, q_plus, w_plus)
+def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus, q_plus,
+              w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
+    reconstruction.midpoint_state(fields, RECONSTRUCTION, i, normal, 0.5 * r, params,
+                                  q_minus, w_minus)
+    reconstruction.midpoint_state(fields, RECONSTRUCTION, j, normal, -0.5 * r, params,
+                                  q_plus, w_plus)
     vn, speed = riemann.numerical_flux(q_minus, w_minus, q_plus, w_plus, normal, params,
                                        scratch_minus, scratch_plus, flux)
     nvar = flux.shape[0]
-    weight_i = volumes[j] * grad_w
-    weight_j = -volumes[i] * grad_w
+    weight_i = fields[j, VOLUME] * grad_w
+    weight_j = -fields[i, VOLUME] * grad_w
     for v in range(nvar):
         out_i[v] = 2.0 * weight_i * flux[v]
         out_j[v] = 2.0 * weight_j * flux[v]
@@ -71,36 +70,36 @@ def vila_pair(data, params, i, j, normal, r, grad_w, work, out_i, out_j):
 
 
 @njit(cache=True)
-def vila_particle(data, params, i, accumulated, work, dposition, dvolumes, dextensive):
-    volumes, conserved, nprim, dimension, consistent, has_source, recon = data
-    q, w, q_spare, w_spare, velocity, scratch, flux, source, gradient_sum = work
-    nvar = conserved.shape[1]
-    d = dimension
+def vila_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity, flux,
+                  source, gradient_sum, dpositions, dvolumes, dextensive):
+    consistent, has_source = settings
+    nvar = q.shape[0]
+    d = gradient_sum.shape[0]
     for v in range(nvar):
         q[v] = conserved[i, v]
     equation.cons2prim(q, params, w)
     equation.velocity(q, w, params, velocity)
     for a in range(d):
-        dposition[a] = velocity[a]
-        gradient_sum[a] = accumulated[nvar + 1 + a]
-    volume = volumes[i]
-    divergence = accumulated[nvar]
+        dpositions[i, a] = velocity[a]
+        gradient_sum[a] = accumulated[i, nvar + 1 + a]
+    volume = fields[i, VOLUME]
+    divergence = accumulated[i, nvar]
     if consistent:
         equation.flux(q, w, gradient_sum, params, flux)
         transport = 0.0
         for a in range(d):
             transport += velocity[a] * gradient_sum[a]
         for v in range(nvar):
-            dextensive[v] = -volume * (accumulated[v] - 2.0 * (flux[v] - q[v] * transport))
+            dextensive[i, v] = -volume * (accumulated[i, v] - 2.0 * (flux[v] - q[v] * transport))
         dvolumes[i] = volume * (divergence - 2.0 * transport)
     else:
         for v in range(nvar):
-            dextensive[v] = -volume * accumulated[v]
+            dextensive[i, v] = -volume * accumulated[i, v]
         dvolumes[i] = volume * divergence
     if has_source:
         equation.source(q, w, params, source)
         for v in range(nvar):
-            dextensive[v] += volume * source[v]
+            dextensive[i, v] += volume * source[v]
 
 
 class Vila(Scheme):
@@ -128,12 +127,13 @@ class Vila(Scheme):
                      riemann=namespace("riemann", riemann.compiled_functions(), equation=equation_ns),
                      reconstruction=namespace("reconstruction", reconstruction.compiled_functions(),
                                               equation=equation_ns))
-        interaction = namespace("interaction", {"workspace": vila_workspace, "pair": vila_pair,
-                                                "particle": vila_particle}, **bound)
+        interaction = namespace("interaction", {"pair": vila_pair, "particle": vila_particle},
+                                **bound)
         self.nacc = equation.nvar + 1 + dimension
         self.loops = specialise(pairs, {"interaction": interaction,
                                         "kernel": namespace("kernel", kernel.compiled_functions())},
-                                {"DIM": dimension, "NACC": self.nacc},
+                                {"DIM": dimension, "NACC": self.nacc, "NVAR": equation.nvar,
+                                 "NPRIM": equation.nprim},
                                 key=equation.specialisation_key())
         self._partial = np.empty((0, 0, self.nacc))
         self._partial_speed = np.empty((0, 0))
@@ -160,23 +160,25 @@ class Vila(Scheme):
         searched = clock()
         context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, neighbours,
                               counts, self.equation, self.particles.primitives)
-        recon = self.reconstruction.prepare(context)
+        columns = self.reconstruction.columns(self.equation)
+        fields = np.empty((ext.volumes.shape[0], RECONSTRUCTION + columns))
+        fields[:, VOLUME] = ext.volumes
+        self.reconstruction.prepare(context, fields[:, RECONSTRUCTION:])
         reconstructed = clock()
-        data = (ext.volumes, ext.conserved, self.equation.nprim, self.dimension,
-                self.parameters.form == "consistent", self.equation.has_source, recon)
-        chunks = thread_count()
+        settings = (self.parameters.form == "consistent", self.equation.has_source)
+        chunks = thread_count() if n >= PARALLEL_THRESHOLD else 1
         partial, partial_speed = self._workspace(chunks, n)
         accumulated = np.empty((n, self.nacc))
         speed = np.empty(n)
         loops = self.loops
         run_chunks(loops.pair_chunk, chunks, ext.positions, h, n, neighbours, counts,
-                   self.kappa, data, self.params, partial, partial_speed)
+                   self.kappa, fields, settings, self.params, partial, partial_speed)
         run_chunks(loops.reduce_chunk, chunks, partial, partial_speed, accumulated, speed)
         dpositions = np.empty((n, self.dimension))
         dvolumes = np.empty(n)
         dextensive = np.empty((n, self.equation.nvar))
-        run_chunks(loops.particle_chunk, chunks, n, data, self.params, accumulated,
-                   dpositions, dvolumes, dextensive)
+        run_chunks(loops.particle_chunk, chunks, n, state.conserved, fields, settings,
+                   self.params, accumulated, dpositions, dvolumes, dextensive)
         done = clock()
         return Derivatives(dpositions, dvolumes, dextensive, speed,
                            {"search": searched - start, "reconstruction": reconstructed - searched,
