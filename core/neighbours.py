@@ -52,19 +52,28 @@ def counting_sort(keys, ncell):
 
 
 @njit(cache=True, inline="always")
-def _neighbour_cell(key, offset, ncells):
-    """Linear index of the cell at ``offset`` from cell ``key``, or -1 outside the grid."""
-    stride = 1
-    remainder = key
-    result = 0
-    for a in range(DIM):
-        c = remainder % ncells[a] + offset[a]
-        remainder //= ncells[a]
-        if c < 0 or c >= ncells[a]:
-            return -1
-        result += c * stride
-        stride *= ncells[a]
-    return result
+def _neighbour_cell(x, y, z, offset, ncells):
+    """Linear index of the cell at ``offset (3,)`` from cell (x, y, z), or -1 outside the
+    grid (``ncells`` is padded to 3 axes with ones)."""
+    x += offset[0]
+    y += offset[1]
+    z += offset[2]
+    if x < 0 or x >= ncells[0] or y < 0 or y >= ncells[1] or z < 0 or z >= ncells[2]:
+        return -1
+    return x + ncells[0] * (y + ncells[1] * z)
+
+
+@njit(cache=True, inline="always")
+def _distance2(positions, j, xi, yi, zi):
+    d = positions[j, 0] - xi
+    r2 = d * d
+    if DIM > 1:
+        d = positions[j, 1] - yi
+        r2 += d * d
+    if DIM > 2:
+        d = positions[j, 2] - zi
+        r2 += d * d
+    return r2
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -73,45 +82,52 @@ def half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
                neighbours, counts):
     """Fill ``neighbours (n_local, cap)`` and ``counts (n_local,)``.
 
-    A count larger than ``cap`` means the row overflowed; the caller enlarges ``cap``
-    and searches again.
+    The local particles are scanned in cell order, from copies of their positions and
+    smoothing lengths sorted by cell, so that the candidates of a cell are contiguous
+    in memory. A count larger than ``cap`` means the row overflowed; the caller
+    enlarges ``cap`` and searches again.
     """
     cap = neighbours.shape[1]
+    sorted_positions = np.empty((n_local, DIM))
+    sorted_h = np.empty(n_local)
+    for t in prange(n_local):
+        for a in range(DIM):
+            sorted_positions[t, a] = positions[local_order[t], a]
+        sorted_h[t] = smoothing_length[local_order[t]]
+    half_reach = 0.5 * support
     for s in prange(n_local):
         i = local_order[s]
-        key = keys[i]
-        hi = smoothing_length[i]
+        x = keys[i] % ncells[0]
+        y = (keys[i] // ncells[0]) % ncells[1]
+        z = keys[i] // (ncells[0] * ncells[1])
+        hi = sorted_h[s]
+        xi = sorted_positions[s, 0]
+        yi = sorted_positions[s, 1] if DIM > 1 else 0.0
+        zi = sorted_positions[s, 2] if DIM > 2 else 0.0
         k = 0
         for o in range(forward.shape[0]):
-            cell = _neighbour_cell(key, forward[o], ncells)
+            cell = _neighbour_cell(x, y, z, forward[o], ncells)
             if cell < 0:
                 continue
             first = local_start[cell]
             if o == 0:
                 first = s + 1
             for t in range(first, local_start[cell + 1]):
-                j = local_order[t]
-                r2 = 0.0
-                for a in range(DIM):
-                    d = positions[j, a] - positions[i, a]
-                    r2 += d * d
-                reach = support * 0.5 * (hi + smoothing_length[j])
+                r2 = _distance2(sorted_positions, t, xi, yi, zi)
+                reach = half_reach * (hi + sorted_h[t])
                 if r2 < reach * reach and r2 > 0.0:
                     if k < cap:
-                        neighbours[i, k] = j
+                        neighbours[i, k] = local_order[t]
                     k += 1
         if ghost_order.shape[0] > 0:
             for o in range(full.shape[0]):
-                cell = _neighbour_cell(key, full[o], ncells)
+                cell = _neighbour_cell(x, y, z, full[o], ncells)
                 if cell < 0:
                     continue
                 for t in range(ghost_start[cell], ghost_start[cell + 1]):
                     j = n_local + ghost_order[t]
-                    r2 = 0.0
-                    for a in range(DIM):
-                        d = positions[j, a] - positions[i, a]
-                        r2 += d * d
-                    reach = support * 0.5 * (hi + smoothing_length[j])
+                    r2 = _distance2(positions, j, xi, yi, zi)
+                    reach = half_reach * (hi + smoothing_length[j])
                     if r2 < reach * reach and r2 > 0.0:
                         if k < cap:
                             neighbours[i, k] = j
@@ -121,15 +137,16 @@ def half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
 
 def cell_offsets(dimension: int) -> tuple[np.ndarray, np.ndarray]:
     """The zero offset then the forward half of the 3^d - 1 neighbour offsets, and all
-    3^d offsets; each (n, d) int64. Forward means a larger linear cell index, with the
-    first axis varying fastest."""
+    3^d offsets; each (n, 3) int64, padded with zeros beyond d. Forward means a larger
+    linear cell index, with the first axis varying fastest."""
     everything = [tuple(reversed(o)) for o in itertools.product((-1, 0, 1), repeat=dimension)]
     def linear(offset):
         return sum(c * 3 ** a for a, c in enumerate(offset))
     forward = [o for o in everything if linear(o) > 0]
     zero = (0,) * dimension
-    return (np.array([zero] + forward, dtype=np.int64).reshape(-1, dimension),
-            np.array(everything, dtype=np.int64).reshape(-1, dimension))
+    pad = (0,) * (3 - dimension)
+    return (np.array([o + pad for o in [zero] + forward], dtype=np.int64),
+            np.array([o + pad for o in everything], dtype=np.int64))
 
 
 class PairSearch:
@@ -170,6 +187,7 @@ class PairSearch:
         keys = np.empty(positions.shape[0], np.int64)
         c.cell_keys(positions, lower, 1.0 / cell, ncells, keys)
         ncell = int(np.prod(ncells))
+        ncells = np.concatenate([ncells, np.ones(3 - self.dimension, np.int64)])
         local_start, local_order = c.counting_sort(keys[:n_local], ncell)
         ghost_start, ghost_order = c.counting_sort(keys[n_local:], ncell)
         if self._counts.shape[0] < n_local:

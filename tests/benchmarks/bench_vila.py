@@ -1,0 +1,108 @@
+"""Cost of the first-order V&BM right-hand side on EP1, per particle and evaluation.
+
+    python tests/benchmarks/bench_vila.py            # 1e4, 1e5, 1e6 particles
+    python tests/benchmarks/bench_vila.py --quick    # 1e4, 1e5
+
+Prints, for one thread and for all cores, microseconds per particle per right-hand side
+evaluation: neighbour search (ghosts, cells, half lists), reconstruction (packing the
+particle data), flux loop (pair sums and per-particle terms) and their total; then the
+cold start (empty caches: compiling every specialisation) and the warm start (a second
+process loading them from the disk cache), each up to the first evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+SIZES = {"1e4": 1.0e4, "1e5": 1.0e5, "1e6": 1.0e6}
+
+
+def spacing(count: float) -> float:
+    """dx of the EP1 ring lattice holding about ``count`` particles."""
+    return math.sqrt(math.pi * 1.5 ** 2 / count)
+
+
+def measure(count: float, threads: int, repeats: int) -> dict:
+    import numba
+    import numpy as np
+
+    from sphfv import Simulation
+
+    numba.set_num_threads(threads)
+    with tempfile.TemporaryDirectory() as output:
+        simulation = Simulation.from_config({"case": {"name": "ep1", "dx": spacing(count)},
+                                             "output": {"directory": output}})
+        simulation._sort_by_cell()
+        state = simulation.state
+        simulation.scheme.rhs(state)
+        best: dict[str, float] = {}
+        for _ in range(repeats):
+            start = time.perf_counter()
+            derivatives = simulation.scheme.rhs(state)
+            total = time.perf_counter() - start
+            for key, value in {**derivatives.timings, "total": total}.items():
+                best[key] = min(best.get(key, math.inf), value)
+        per_particle = {k: 1e6 * v / state.size for k, v in best.items()}
+        per_particle["particles"] = state.size
+        per_particle["pairs_per_particle"] = float(np.mean(
+            simulation.scheme.search._counts[:state.size]))
+        return per_particle
+
+
+def start_time(cache: str) -> float:
+    """Seconds from a new process's start to the end of its first right-hand side."""
+    code = ("import time; t = time.perf_counter(); import sphfv; "
+            "s = sphfv.Simulation.from_config({'case': {'name': 'ep1', 'dx': 0.05}, "
+            "'output': {'directory': %r}}); s.scheme.rhs(s.state); "
+            "print(time.perf_counter() - t)" % os.path.join(cache, "out"))
+    environment = dict(os.environ, SPHFV_CACHE_DIR=os.path.join(cache, "sphfv"),
+                       NUMBA_CACHE_DIR=os.path.join(cache, "numba"))
+    result = subprocess.run([sys.executable, "-c", code], env=environment, check=True,
+                            capture_output=True, text=True)
+    return float(result.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="skip 1e6 particles")
+    parser.add_argument("--repeats", type=int, default=5)
+    arguments = parser.parse_args()
+    import numba
+
+    cores = numba.config.NUMBA_NUM_THREADS
+    sizes = ["1e4", "1e5"] if arguments.quick else list(SIZES)
+    rows = []
+    for label in sizes:
+        for threads in sorted({1, cores}):
+            repeats = arguments.repeats if SIZES[label] < 5e5 else max(2, arguments.repeats // 2)
+            row = measure(SIZES[label], threads, repeats)
+            row.update(size=label, threads=threads)
+            rows.append(row)
+            print(f"N = {row['particles']:>8d} ({label})  threads {threads}  "
+                  f"pairs/particle {row['pairs_per_particle']:5.1f}  us/particle/evaluation: "
+                  f"search {row['search']:.3f}  reconstruction {row['reconstruction']:.3f}  "
+                  f"fluxes {row['fluxes']:.3f}  total {row['total']:.3f}", flush=True)
+    by_size = {}
+    for row in rows:
+        by_size.setdefault(row["size"], {})[row["threads"]] = row["total"]
+    for label, totals in by_size.items():
+        if cores in totals and 1 in totals and cores > 1:
+            print(f"speed-up on {cores} threads at {label}: {totals[1] / totals[cores]:.2f}x")
+    single = [by_size[label][1] for label in by_size]
+    print(f"one-thread cost spread over sizes: {max(single) / min(single) - 1:.0%}")
+    with tempfile.TemporaryDirectory() as cache:
+        cold = start_time(cache)
+        warm = start_time(cache)
+    print(f"cold start (compiling every kernel): {cold:.1f} s; warm start (cached): {warm:.2f} s")
+    print(json.dumps(rows))
+
+
+if __name__ == "__main__":
+    main()
