@@ -111,27 +111,14 @@ def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, coun
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def reduce_chunk(c, chunks, partial, partial_speed, accumulated, speed):
-    """Sum the chunks' partial sums (in chunk order) and take the largest speeds."""
-    n_local = accumulated.shape[0]
-    for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
-        for k in range(NACC):
-            total = 0.0
-            for b in range(partial.shape[0]):
-                total += partial[b, i, k]
-            accumulated[i, k] = total
-        fastest = 0.0
-        for b in range(partial.shape[0]):
-            fastest = max(fastest, partial_speed[b, i])
-        speed[i] = fastest
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def particle_chunk(c, chunks, n_local, conserved, fields, settings, params, accumulated,
-                   dpositions, dvolumes, dextensive):
-    """The per-particle part of the right-hand side, from the accumulated pair sums:
+def particle_chunk(c, chunks, n_local, conserved, fields, settings, params, partial,
+                   partial_speed, speed, dpositions, dvolumes, dextensive):
+    """The per-particle part of the right-hand side: sum the chunks' partial sums (in
+    chunk order), take the largest signal speed, and call
     ``interaction.particle(conserved, fields, settings, params, i, accumulated, q, w,
-    scratch, flux, source, vector, dpositions, dvolumes, dextensive)``."""
+    scratch, flux, source, vector, dpositions, dvolumes, dextensive)`` with
+    ``accumulated (NACC,)`` particle i's pair sums."""
+    accumulated = np.empty(NACC)
     q = np.empty(NVAR)
     w = np.empty(NPRIM)
     scratch = np.empty(max(NVAR, NPRIM, DIM))
@@ -139,5 +126,13 @@ def particle_chunk(c, chunks, n_local, conserved, fields, settings, params, accu
     source = np.empty(NVAR)
     vector = np.empty(DIM)
     for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
+        fastest = 0.0
+        for k in range(NACC):
+            accumulated[k] = 0.0
+        for b in range(partial.shape[0]):
+            for k in range(NACC):
+                accumulated[k] += partial[b, i, k]
+            fastest = max(fastest, partial_speed[b, i])
+        speed[i] = fastest
         interaction.particle(conserved, fields, settings, params, i, accumulated, q, w,
                              scratch, flux, source, vector, dpositions, dvolumes, dextensive)

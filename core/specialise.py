@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import marshal
 import os
 import sys
 import tempfile
@@ -69,6 +70,14 @@ def _python_function(function: Any) -> types.FunctionType:
     raise TypeError(f"{function!r} is not a function numba can compile")
 
 
+def _source_token(code: types.CodeType) -> str:
+    """The file that defines a function, or for a function without one (typed in an
+    interpreter or notebook) a hash of its compiled code."""
+    if os.path.isfile(code.co_filename):
+        return code.co_filename
+    return "code:" + hashlib.sha256(marshal.dumps(code)).hexdigest()
+
+
 def _inline_copy(function: Any, extra_globals: dict[str, Any], memo: dict, sources: set[str]):
     """An ``inline='always'`` dispatcher of ``function`` whose globals also hold
     ``extra_globals``; compiled helpers it calls are inlined the same way."""
@@ -85,7 +94,7 @@ def _inline_copy(function: Any, extra_globals: dict[str, Any], memo: dict, sourc
     copy.__doc__ = python.__doc__
     dispatcher = numba.njit(inline="always", error_model="numpy")(copy)
     memo[key] = dispatcher
-    sources.add(python.__code__.co_filename)
+    sources.add(_source_token(python.__code__))
     for name in python.__code__.co_names:
         value = namespace.get(name)
         if name not in extra_globals and isinstance(value, Dispatcher):
@@ -93,12 +102,16 @@ def _inline_copy(function: Any, extra_globals: dict[str, Any], memo: dict, sourc
     return dispatcher
 
 
-def namespace(name: str, functions: dict[str, Any], **bound: Namespace) -> Namespace:
-    """Inline copies of ``functions`` that see the namespaces in ``bound`` by name."""
+def namespace(name: str, functions: dict[str, Any], **bound: Any) -> Namespace:
+    """Inline copies of ``functions`` that see the namespaces (or constants) in ``bound``
+    by name; numba freezes a constant's value into the compiled code."""
     memo: dict = {}
     sources: set[str] = set()
-    for other in bound.values():
-        sources |= other.__sources__
+    for key, other in bound.items():
+        if isinstance(other, Namespace):
+            sources |= other.__sources__
+        else:
+            sources.add(f"constant:{key}={other!r}")
     compiled = {key: _inline_copy(fn, dict(bound), memo, sources) for key, fn in functions.items()}
     return Namespace(name, compiled, sources)
 
@@ -109,7 +122,9 @@ def _digest(template: types.ModuleType, bindings: dict[str, Any], constants: dic
     for name in sorted(bindings):
         parts.append(name)
         for source in sorted(bindings[name].__sources__):
-            parts += [source, hashlib.sha256(Path(source).read_bytes()).hexdigest()]
+            parts.append(source)
+            if not source.startswith(("code:", "constant:")):
+                parts.append(hashlib.sha256(Path(source).read_bytes()).hexdigest())
     parts += [f"{name}={constants[name]!r}" for name in sorted(constants)]
     parts.append(repr(key))
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:20]

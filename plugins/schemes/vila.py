@@ -36,6 +36,8 @@ from ...core.state import Derivatives
 from ...core.threads import run_chunks, thread_count
 
 equation = riemann = reconstruction = None  # bound per specialisation
+HAS_SOURCE = False  # bound per specialisation: the equation has a source term
+CONSISTENT = True  # bound per specialisation: the form of the scheme (chi = 1)
 
 # Below this many particles one thread does the whole loop: the cost of handing work to
 # a second thread is larger than the work.
@@ -72,7 +74,6 @@ def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minu
 @njit(cache=True)
 def vila_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity, flux,
                   source, gradient_sum, dpositions, dvolumes, dextensive):
-    consistent, has_source = settings
     nvar = q.shape[0]
     d = gradient_sum.shape[0]
     for v in range(nvar):
@@ -81,22 +82,22 @@ def vila_particle(conserved, fields, settings, params, i, accumulated, q, w, vel
     equation.velocity(q, w, params, velocity)
     for a in range(d):
         dpositions[i, a] = velocity[a]
-        gradient_sum[a] = accumulated[i, nvar + 1 + a]
+        gradient_sum[a] = accumulated[nvar + 1 + a]
     volume = fields[i, VOLUME]
-    divergence = accumulated[i, nvar]
-    if consistent:
+    divergence = accumulated[nvar]
+    if CONSISTENT:
         equation.flux(q, w, gradient_sum, params, flux)
         transport = 0.0
         for a in range(d):
             transport += velocity[a] * gradient_sum[a]
         for v in range(nvar):
-            dextensive[i, v] = -volume * (accumulated[i, v] - 2.0 * (flux[v] - q[v] * transport))
+            dextensive[i, v] = -volume * (accumulated[v] - 2.0 * (flux[v] - q[v] * transport))
         dvolumes[i] = volume * (divergence - 2.0 * transport)
     else:
         for v in range(nvar):
-            dextensive[i, v] = -volume * accumulated[i, v]
+            dextensive[i, v] = -volume * accumulated[v]
         dvolumes[i] = volume * divergence
-    if has_source:
+    if HAS_SOURCE:
         equation.source(q, w, params, source)
         for v in range(nvar):
             dextensive[i, v] += volume * source[v]
@@ -128,7 +129,8 @@ class Vila(Scheme):
                      reconstruction=namespace("reconstruction", reconstruction.compiled_functions(),
                                               equation=equation_ns))
         interaction = namespace("interaction", {"pair": vila_pair, "particle": vila_particle},
-                                **bound)
+                                HAS_SOURCE=equation.has_source,
+                                CONSISTENT=self.parameters.form == "consistent", **bound)
         self.nacc = equation.nvar + 1 + dimension
         self.loops = specialise(pairs, {"interaction": interaction,
                                         "kernel": namespace("kernel", kernel.compiled_functions())},
@@ -137,48 +139,50 @@ class Vila(Scheme):
                                 key=equation.specialisation_key())
         self._partial = np.empty((0, 0, self.nacc))
         self._partial_speed = np.empty((0, 0))
+        self._fields = np.empty((0, 0))
 
     def smoothing_length(self, volumes):
-        return self.parameters.sigma * volumes ** (1.0 / self.dimension)
+        root = {1: lambda v: v, 2: np.sqrt, 3: np.cbrt}[self.dimension]
+        return self.parameters.sigma * root(volumes)
 
-    def _workspace(self, chunks, n):
-        if self._partial.shape[0] != chunks or self._partial.shape[1] < n:
+    def _buffers(self, chunks, n, m, columns):
+        if (self._partial.shape[0] != chunks or self._partial.shape[1] < n
+                or self._fields.shape[0] < m or self._fields.shape[1] != columns):
             self._partial = np.empty((chunks, n, self.nacc))
             self._partial_speed = np.empty((chunks, n))
-        return self._partial[:, :n], self._partial_speed[:, :n]
+            self._fields = np.empty((m, columns))
+        return self._partial[:, :n], self._partial_speed[:, :n], self._fields[:m]
 
     def rhs(self, state):
         clock = time.perf_counter
         start = clock()
         n = state.size
         h_local = self.smoothing_length(state.volumes)
-        margin = self.kernel.support * float(h_local.max())
-        margin = max(margin, self.reconstruction.stencil_radius(h_local))
+        margin = max(self.kernel.support * float(h_local.max()),
+                     self.reconstruction.stencil_radius(h_local))
         ext = self.boundary.extend(state.positions, state.volumes, state.conserved, margin)
-        h = self.smoothing_length(ext.volumes)
+        m = ext.volumes.shape[0]
+        h = h_local if m == n else h_local[ext.source]
         neighbours, counts = self.search(ext.positions, h, n, self.kernel.support)
         searched = clock()
+        chunks = thread_count() if n >= PARALLEL_THRESHOLD else 1
+        columns = RECONSTRUCTION + self.reconstruction.columns(self.equation)
+        partial, partial_speed, fields = self._buffers(chunks, n, m, columns)
         context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, neighbours,
                               counts, self.equation, self.particles.primitives)
-        columns = self.reconstruction.columns(self.equation)
-        fields = np.empty((ext.volumes.shape[0], RECONSTRUCTION + columns))
         fields[:, VOLUME] = ext.volumes
         self.reconstruction.prepare(context, fields[:, RECONSTRUCTION:])
         reconstructed = clock()
-        settings = (self.parameters.form == "consistent", self.equation.has_source)
-        chunks = thread_count() if n >= PARALLEL_THRESHOLD else 1
-        partial, partial_speed = self._workspace(chunks, n)
-        accumulated = np.empty((n, self.nacc))
-        speed = np.empty(n)
+        settings = ()
         loops = self.loops
         run_chunks(loops.pair_chunk, chunks, ext.positions, h, n, neighbours, counts,
                    self.kappa, fields, settings, self.params, partial, partial_speed)
-        run_chunks(loops.reduce_chunk, chunks, partial, partial_speed, accumulated, speed)
+        speed = np.empty(n)
         dpositions = np.empty((n, self.dimension))
         dvolumes = np.empty(n)
         dextensive = np.empty((n, self.equation.nvar))
         run_chunks(loops.particle_chunk, chunks, n, state.conserved, fields, settings,
-                   self.params, accumulated, dpositions, dvolumes, dextensive)
+                   self.params, partial, partial_speed, speed, dpositions, dvolumes, dextensive)
         done = clock()
         return Derivatives(dpositions, dvolumes, dextensive, speed,
                            {"search": searched - start, "reconstruction": reconstructed - searched,
