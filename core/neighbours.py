@@ -35,6 +35,21 @@ def cell_keys(positions, lower, inverse_cell, ncells, keys):
 
 
 @njit(cache=True)
+def bounding_box(positions):
+    """Lower and upper corners (DIM,) of the positions."""
+    lower = np.empty(DIM)
+    upper = np.empty(DIM)
+    for a in range(DIM):
+        lower[a] = positions[0, a]
+        upper[a] = positions[0, a]
+    for i in range(1, positions.shape[0]):
+        for a in range(DIM):
+            lower[a] = min(lower[a], positions[i, a])
+            upper[a] = max(upper[a], positions[i, a])
+    return lower, upper
+
+
+@njit(cache=True)
 def counting_sort(keys, ncell):
     """``start (ncell+1,)`` and ``order``: the entries of cell c are
     ``order[start[c]:start[c+1]]``, in their original order (a stable sort)."""
@@ -80,14 +95,16 @@ def _distance2(positions, j, xi, yi, zi):
 def half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
                local_start, local_order, ghost_start, ghost_order, forward, full,
                neighbours, counts):
-    """Fill ``neighbours (n_local, cap)`` and ``counts (n_local,)``.
+    """Fill ``neighbours (n_local, cap + 1)`` and ``counts (n_local,)``.
 
     The local particles are scanned in cell order, from copies of their positions and
     smoothing lengths sorted by cell, so that the candidates of a cell are contiguous
     in memory. A count larger than ``cap`` means the row overflowed; the caller
     enlarges ``cap`` and searches again.
     """
-    cap = neighbours.shape[1]
+    # The last column is a scratch slot: candidates are written unconditionally at
+    # min(k, cap), so a miss after a full row never overwrites an entry.
+    cap = neighbours.shape[1] - 1
     sorted_positions = np.empty((n_local, DIM))
     sorted_h = np.empty(n_local)
     for t in prange(n_local):
@@ -115,10 +132,10 @@ def half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
             for t in range(first, local_start[cell + 1]):
                 r2 = _distance2(sorted_positions, t, xi, yi, zi)
                 reach = half_reach * (hi + sorted_h[t])
-                if r2 < reach * reach and r2 > 0.0:
-                    if k < cap:
-                        neighbours[i, k] = local_order[t]
-                    k += 1
+                # Write unconditionally and advance only on a hit: no branch to
+                # mispredict on the one candidate in three that is a neighbour.
+                neighbours[i, min(k, cap)] = local_order[t]
+                k += (r2 < reach * reach) & (r2 > 0.0)
         if ghost_order.shape[0] > 0:
             for o in range(full.shape[0]):
                 cell = _neighbour_cell(x, y, z, full[o], ncells)
@@ -128,10 +145,8 @@ def half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
                     j = n_local + ghost_order[t]
                     r2 = _distance2(positions, j, xi, yi, zi)
                     reach = half_reach * (hi + smoothing_length[j])
-                    if r2 < reach * reach and r2 > 0.0:
-                        if k < cap:
-                            neighbours[i, k] = j
-                        k += 1
+                    neighbours[i, min(k, cap)] = j
+                    k += (r2 < reach * reach) & (r2 > 0.0)
         counts[i] = k
 
 
@@ -163,13 +178,13 @@ class PairSearch:
         self.compiled = specialise(template, {}, {"DIM": dimension})
         self.forward, self.full = cell_offsets(dimension)
         self.capacity = 8
-        self._neighbours = np.empty((0, self.capacity), np.int32)
+        self._neighbours = np.empty((0, self.capacity + 1), np.int32)
         self._counts = np.empty(0, np.int32)
 
     def grid(self, positions: np.ndarray, reach: float):
         """Cell geometry covering ``positions`` with cells no smaller than ``reach``."""
-        lower = positions.min(axis=0)
-        extent = np.maximum(positions.max(axis=0) - lower, 0.0)
+        lower, upper = self.compiled.bounding_box(positions)
+        extent = upper - lower
         cell = max(reach, 1e-300)
         ncells = np.maximum(np.ceil(extent / cell).astype(np.int64), 1)
         limit = 4 * positions.shape[0] + 64
@@ -194,9 +209,10 @@ class PairSearch:
             self._counts = np.empty(n_local, np.int32)
         counts = self._counts[:n_local]
         while True:
-            if self._neighbours.shape[0] < n_local or self._neighbours.shape[1] != self.capacity:
+            if (self._neighbours.shape[0] < n_local
+                    or self._neighbours.shape[1] != self.capacity + 1):
                 self._neighbours = np.empty((max(n_local, self._neighbours.shape[0]),
-                                             self.capacity), np.int32)
+                                             self.capacity + 1), np.int32)
             neighbours = self._neighbours[:n_local]
             c.half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
                          local_start, local_order, ghost_start, ghost_order,
