@@ -14,7 +14,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from .errors import ConfigError
 
@@ -101,11 +101,6 @@ class RunConfig(BaseModel):
     integrator: IntegratorSection
     domain: DomainSection = DomainSection()
     output: OutputSection = OutputSection()
-
-    @field_validator("integrator", mode="before")
-    @classmethod
-    def _integrator_present(cls, value):
-        return value
 
     def as_dict(self) -> dict:
         """The configuration with every default filled in, as it would be written."""

@@ -242,6 +242,11 @@ class Scheme(Plugin):
     def smoothing_length(self, volumes: np.ndarray) -> np.ndarray:
         """h_i from the volumes, (N,)."""
 
+    def spatial_order(self, state: "ParticleState") -> np.ndarray | None:
+        """A permutation that puts neighbouring particles close in memory (applied at the
+        start of every step), or None to keep the order."""
+        return None
+
 
 @dataclass(frozen=True)
 class Domain:
@@ -331,6 +336,10 @@ class Writer(Plugin):
     @abstractmethod
     def write(self, snapshot: "Snapshot") -> str:
         """Write one snapshot atomically; return its path."""
+
+    def resume(self, up_to_index: int) -> None:
+        """Continue the series of a restarted run, whose snapshots up to
+        ``up_to_index`` are already in the directory."""
 
 
 @dataclass

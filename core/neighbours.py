@@ -193,6 +193,13 @@ class PairSearch:
             ncells = np.maximum(np.ceil(extent / cell).astype(np.int64), 1)
         return lower, cell, ncells
 
+    def cell_order(self, positions: np.ndarray, reach: float) -> np.ndarray:
+        """The permutation that sorts particles by cell (stable within a cell)."""
+        lower, cell, ncells = self.grid(positions, reach)
+        keys = np.empty(positions.shape[0], np.int64)
+        self.compiled.cell_keys(positions, lower, 1.0 / cell, ncells, keys)
+        return self.compiled.counting_sort(keys, int(np.prod(ncells)))[1]
+
     def __call__(self, positions: np.ndarray, smoothing_length: np.ndarray, n_local: int,
                  support: float) -> tuple[np.ndarray, np.ndarray]:
         """``neighbours (n_local, cap)`` int32 and ``counts (n_local,)`` int32."""

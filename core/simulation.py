@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import RunConfig, load_config, read_source
+from .config import RunConfig, load_config
 from .errors import ConfigError, UnphysicalStateError
 from .interfaces import Domain, InitialParticles, Snapshot
 from .particles import ParticleKernels
@@ -139,7 +139,7 @@ class Simulation:
         simulation = cls(config, state, registry=registry, case=case,
                          snapshot_index=int(attributes["index"]) + 1,
                          next_output_time=next_output)
-        if hasattr(simulation.writer, "resume") and Path(path).parent == Path(config.output.directory):
+        if Path(path).parent.resolve() == Path(config.output.directory).resolve():
             simulation.writer.resume(int(attributes["index"]))
         return simulation
 
@@ -189,16 +189,9 @@ class Simulation:
         return min(dt, limit)
 
     def _sort_by_cell(self) -> None:
-        state = self.state
-        search = self.scheme.search if hasattr(self.scheme, "search") else None
-        if search is None or state.size < 2:
-            return
-        h = self.scheme.smoothing_length(state.volumes)
-        lower, cell, ncells = search.grid(state.positions, self.kernel.support * float(h.max()))
-        keys = np.empty(state.size, np.int64)
-        search.compiled.cell_keys(state.positions, lower, 1.0 / cell, ncells, keys)
-        _, order = search.compiled.counting_sort(keys, int(np.prod(ncells)))
-        state.permute(order)
+        order = self.scheme.spatial_order(self.state)
+        if order is not None:
+            self.state.permute(order)
 
     def run(self, progress: bool = False) -> ParticleState:
         """Advance to ``[integrator] t_end`` (or ``max_steps``), writing snapshots.
@@ -300,47 +293,38 @@ def state_from_particles(particles: InitialParticles, equation) -> ParticleState
 
 
 class Progress:
-    """A one-line progress report on stderr: simulated time, step, particle updates/s."""
+    """A one-line progress report on stderr: simulated time, step, particle updates/s.
 
-    def __init__(self, t_end: float, particles: int, stream=None, interval: float = 0.5):
+    On a terminal the line is redrawn twice a second; otherwise a line every 10 s.
+    """
+
+    def __init__(self, t_end: float, particles: int, stream=None):
         self.t_end, self.particles = t_end, particles
         self.stream = stream or sys.stderr
-        self.interval = interval
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.interval = 0.5 if self.tty else 10.0
         self.start = self.last = wallclock.perf_counter()
         self.steps = 0
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def _rate(self, now: float) -> float:
+        return self.steps * self.particles / max(now - self.start, 1e-9)
 
     def update(self, time: float, step: int) -> None:
         self.steps += 1
         now = wallclock.perf_counter()
-        if now - self.last < (self.interval if self.tty else 10.0):
+        if now - self.last < self.interval:
             return
         self.last = now
-        self._print(time, step, now)
-
-    def _print(self, time, step, now):
-        rate = self.steps * self.particles / max(now - self.start, 1e-9)
-        width = 30
-        filled = int(width * min(time / self.t_end, 1.0)) if self.t_end > 0 else width
-        bar = "#" * filled + "-" * (width - filled)
-        line = (f"[{bar}] t = {time:.5g} / {self.t_end:.5g}  step {step}  "
-                f"{rate:.3g} particle updates/s")
+        filled = int(30 * min(time / self.t_end, 1.0)) if self.t_end > 0 else 30
+        line = (f"[{'#' * filled}{'-' * (30 - filled)}] t = {time:.5g} / {self.t_end:.5g}  "
+                f"step {step}  {self._rate(now):.3g} particle updates/s")
         self.stream.write(("\r" + line) if self.tty else (line + "\n"))
         self.stream.flush()
 
     def close(self) -> None:
-        self._print_final()
-
-    def _print_final(self):
         now = wallclock.perf_counter()
-        self.last = now
-        self.stream.write("\r" if self.tty else "")
-        self._print_line_end(now)
-
-    def _print_line_end(self, now):
-        rate = self.steps * self.particles / max(now - self.start, 1e-9)
-        self.stream.write(f"done: {self.steps} steps in {now - self.start:.3g} s, "
-                          f"{rate:.3g} particle updates/s\n")
+        self.stream.write(("\r" if self.tty else "") + f"done: {self.steps} steps in "
+                          f"{now - self.start:.3g} s, {self._rate(now):.3g} particle updates/s\n")
         self.stream.flush()
 
 
@@ -348,5 +332,3 @@ def _version() -> str:
     from .. import __version__
     return __version__
 
-
-__all__ = ["Simulation", "state_from_particles", "read_source"]

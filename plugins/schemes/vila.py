@@ -145,6 +145,13 @@ class Vila(Scheme):
         root = {1: lambda v: v, 2: np.sqrt, 3: np.cbrt}[self.dimension]
         return self.parameters.sigma * root(volumes)
 
+    def spatial_order(self, state):
+        """Particles sorted by the cells of the neighbour search (a stable sort)."""
+        if state.size < 2:
+            return None
+        h = self.smoothing_length(state.volumes)
+        return self.search.cell_order(state.positions, self.kernel.support * float(h.max()))
+
     def _buffers(self, chunks, n, m, columns):
         if (self._partial.shape[0] != chunks or self._partial.shape[1] < n
                 or self._fields.shape[0] < m or self._fields.shape[1] != columns):
