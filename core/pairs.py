@@ -34,7 +34,7 @@ from numba import njit
 
 # Floating-point contraction (FMA), reciprocals and signless zeros, nothing that
 # assumes finite values: NaN still reaches the admissibility check (measured: the pair
-# loop 9% faster).
+# loop 3% to 9% faster than with signless zeros alone).
 FASTMATH = {"contract", "arcp", "nsz"}
 
 interaction = None
