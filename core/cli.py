@@ -5,6 +5,10 @@
     sphfv plugins                                    everything registered, by kind
     sphfv cases                                      the registered cases
     sphfv plot SNAPSHOT|DIRECTORY [--field F] [--cut y=0] [-o PNG]
+    sphfv convergence CONFIG --dx DX DX [DX ...] [--field F ...] [--set ...] [-o DIRECTORY]
+                                                     errors and observed orders against
+                                                     the case's reference (convergence.md,
+                                                     convergence.png)
 
 Bad input (configuration, plugin names, values, files) exits with status 2 and a
 one-line message; a run that becomes unphysical exits with status 3.
@@ -42,7 +46,26 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("--cut", default=None, help="e.g. y=0: particles on that line "
                       "against the case's reference")
     plot.add_argument("-o", "--output", default=None)
+    convergence = commands.add_parser(
+        "convergence", help="errors against the case's reference and observed orders "
+        "over several particle spacings")
+    convergence.add_argument("config")
+    # Strings, converted in main(), so that a bad value is a one-line ConfigError.
+    convergence.add_argument("--dx", nargs="+", required=True, metavar="DX",
+                             help="particle spacings, coarse to fine (at least 2)")
+    convergence.add_argument("--field", action="append", default=None,
+                             help="primitive field to measure (repeatable; default rho, vx)")
+    convergence.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    convergence.add_argument("-o", "--output", default=None, metavar="DIRECTORY",
+                             help="default: the configuration's [output] directory")
     return parser
+
+
+def _spacings(texts) -> list[float]:
+    try:
+        return [float(text) for text in texts]
+    except ValueError:
+        raise ConfigError(f"--dx {' '.join(texts)}: expected numbers") from None
 
 
 def _run(simulation, progress: bool) -> int:
@@ -82,6 +105,14 @@ def main(argv=None) -> int:
             from .plot import plot_snapshot
             print(plot_snapshot(arguments.snapshot, arguments.field, arguments.cut,
                                 arguments.output))
+            return 0
+        if arguments.command == "convergence":
+            from .convergence import run_study
+            study = run_study(arguments.config, _spacings(arguments.dx),
+                              arguments.field or ("rho", "vx"), arguments.set, arguments.output)
+            print(study.markdown())
+            for path in study.save():
+                print(path)
             return 0
     except ConfigError as error:
         print(f"sphfv: error: {error}", file=sys.stderr)
