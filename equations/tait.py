@@ -1,0 +1,109 @@
+r"""Weakly compressible flow with the Tait law in 1, 2 or 3 dimensions (paper eqs. 49-50).
+
+.. math::
+    \partial_t \begin{pmatrix}\rho\\ \rho\mathbf v\end{pmatrix}
+    + \nabla\cdot\begin{pmatrix}\rho\mathbf v\\ \rho\mathbf v\otimes\mathbf v + p I
+    \end{pmatrix} = 0,\qquad
+    p = c_0^2\,(\rho - \rho_0).
+
+The pressure is relative (zero at the reference density ``rho0``), so it may be negative;
+there is no energy equation. Conserved ``(rho, rho_vx, [rho_vy, [rho_vz]])``, primitive
+``(rho, vx, [vy, [vz]])``: the pressure is a function of the density and is not stored.
+Particles move with the fluid velocity. Signal speeds along n: ``v.n -/+ c0``, since
+``dp/drho = c0^2`` for every state.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ..core.hookspecs import hookimpl
+from ..core.interfaces import Equation, PluginParameters
+
+AXES = ("x", "y", "z")
+
+
+@njit(cache=True)
+def cons2prim(q, params, w):
+    d = q.shape[0] - 1
+    rho = q[0]
+    w[0] = rho
+    for a in range(d):
+        w[1 + a] = q[1 + a] / rho
+
+
+@njit(cache=True)
+def prim2cons(w, params, q):
+    d = w.shape[0] - 1
+    rho = w[0]
+    q[0] = rho
+    for a in range(d):
+        q[1 + a] = rho * w[1 + a]
+
+
+@njit(cache=True)
+def flux(q, w, normal, params, out):
+    c0, rho0 = params[0], params[1]
+    d = q.shape[0] - 1
+    vn = 0.0
+    for a in range(d):
+        vn += w[1 + a] * normal[a]
+    p = c0 * c0 * (w[0] - rho0)
+    out[0] = q[0] * vn
+    for a in range(d):
+        out[1 + a] = q[1 + a] * vn + p * normal[a]
+
+
+@njit(cache=True)
+def wave_speeds(q, w, normal, params):
+    c0 = params[0]
+    d = q.shape[0] - 1
+    vn = 0.0
+    for a in range(d):
+        vn += w[1 + a] * normal[a]
+    return vn - c0, vn + c0
+
+
+@njit(cache=True)
+def velocity(q, w, params, out):
+    for a in range(q.shape[0] - 1):
+        out[a] = w[1 + a]
+
+
+class Tait(Equation):
+    """Weakly compressible flow with the Tait law p = c0^2 (rho - rho0)."""
+
+    name = "tait"
+
+    class Parameters(PluginParameters):
+        c0: float = Field(1.0, gt=0.0, description="speed of sound (> 0)")
+        rho0: float = Field(1.0, gt=0.0, description="reference density, where p = 0 (> 0)")
+
+    cons2prim = staticmethod(cons2prim)
+    prim2cons = staticmethod(prim2cons)
+    flux = staticmethod(flux)
+    wave_speeds = staticmethod(wave_speeds)
+    velocity = staticmethod(velocity)
+
+    @property
+    def variables(self):
+        return ("rho",) + tuple(f"rho_v{AXES[a]}" for a in range(self.dimension))
+
+    @property
+    def primitive_variables(self):
+        return ("rho",) + tuple(f"v{AXES[a]}" for a in range(self.dimension))
+
+    @property
+    def positive_primitives(self):
+        return ("rho",)
+
+    @property
+    def params(self):
+        return np.array([self.parameters.c0, self.parameters.rho0])
+
+
+@hookimpl
+def register_equations(register):
+    register(Tait)
