@@ -191,12 +191,17 @@ class Reconstruction(Plugin):
     def prepare(self, context: "PairContext", out: np.ndarray) -> None:
         """Write the reconstruction data of every local and ghost particle into ``out``."""
 
-    def stencil_radius(self, smoothing_length: np.ndarray) -> float:
-        """The largest distance at which a particle's reconstruction reads neighbours."""
+    def stencil_radius(self, volumes: np.ndarray, dimension: int) -> float:
+        """The largest distance at which a particle's reconstruction reads neighbours
+        (ghosts are made that far beyond periodic faces)."""
         return 0.0
 
     def compiled_functions(self) -> dict[str, Any]:
         return {name: getattr(self, name) for name in self.compiled_names}
+
+    def compiled_constants(self, equation: Equation, dimension: int) -> dict[str, Any]:
+        """Constants the compiled functions read as globals (frozen when compiled)."""
+        return {}
 
 
 @dataclass
@@ -205,7 +210,8 @@ class PairContext:
 
     ``positions (M, d)``, ``volumes (M,)``, ``conserved (M, nvar)``,
     ``smoothing_length (M,)`` over the M = N + G local and ghost particles; the first
-    ``n_local`` are the local ones. ``neighbours (N, cap)`` and ``counts (N,)`` are the
+    ``n_local`` are the local ones and ``source (M,)`` is the local particle each one
+    copies. ``neighbours (N, cap)`` and ``counts (N,)`` are the
     half pair lists (each pair once). ``primitives(q, w)`` fills ``w (M, nprim)`` with
     the equation's compiled ``cons2prim``.
     """
@@ -215,6 +221,7 @@ class PairContext:
     conserved: np.ndarray
     smoothing_length: np.ndarray
     n_local: int
+    source: np.ndarray
     neighbours: np.ndarray
     counts: np.ndarray
     equation: Equation

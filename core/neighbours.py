@@ -150,6 +150,34 @@ def half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
         counts[i] = k
 
 
+@njit(cache=True, parallel=True, error_model="numpy")
+def full_lists(positions, radius, n_local, ncells, keys, start, order, full, neighbours,
+               counts):
+    """For each local particle i, every other particle j (local or ghost) with
+    ``|r_j - r_i| <= radius[i]``, in ``neighbours (n_local, cap + 1)`` (the last column is
+    scratch) and ``counts``; a count above ``cap`` means the row overflowed."""
+    cap = neighbours.shape[1] - 1
+    for i in prange(n_local):
+        x = keys[i] % ncells[0]
+        y = (keys[i] // ncells[0]) % ncells[1]
+        z = keys[i] // (ncells[0] * ncells[1])
+        xi = positions[i, 0]
+        yi = positions[i, 1] if DIM > 1 else 0.0
+        zi = positions[i, 2] if DIM > 2 else 0.0
+        reach2 = radius[i] * radius[i]
+        k = 0
+        for o in range(full.shape[0]):
+            cell = _neighbour_cell(x, y, z, full[o], ncells)
+            if cell < 0:
+                continue
+            for t in range(start[cell], start[cell + 1]):
+                j = order[t]
+                r2 = _distance2(positions, j, xi, yi, zi)
+                neighbours[i, min(k, cap)] = j
+                k += (r2 <= reach2) & (j != i)
+        counts[i] = k
+
+
 def cell_offsets(dimension: int) -> tuple[np.ndarray, np.ndarray]:
     """The zero offset then the forward half of the 3^d - 1 neighbour offsets, and all
     3^d offsets; each (n, 3) int64, padded with zeros beyond d. Forward means a larger
@@ -224,6 +252,52 @@ class PairSearch:
             c.half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
                          local_start, local_order, ghost_start, ghost_order,
                          self.forward, self.full, neighbours, counts)
+            largest = int(counts.max()) if n_local else 0
+            if largest <= self.capacity:
+                return neighbours, counts
+            self.capacity = largest + largest // 4 + 4
+
+
+class StencilSearch:
+    """Full neighbour lists with a radius per particle (reconstruction stencils)."""
+
+    def __init__(self, dimension: int):
+        from . import neighbours as template
+        from .specialise import specialise
+
+        self.dimension = dimension
+        self.compiled = specialise(template, {}, {"DIM": dimension})
+        self.full = cell_offsets(dimension)[1]
+        self.capacity = 16
+        self._neighbours = np.empty((0, self.capacity + 1), np.int32)
+        self._counts = np.empty(0, np.int32)
+
+    def __call__(self, positions: np.ndarray, radius: np.ndarray,
+                 n_local: int) -> tuple[np.ndarray, np.ndarray]:
+        """``neighbours (n_local, cap + 1)`` int32 and ``counts (n_local,)``: particle i's
+        neighbours within ``radius[i]`` among all M positions (itself excluded)."""
+        c = self.compiled
+        lower, upper = c.bounding_box(positions)
+        cell = max(float(radius.max()), 1e-300)
+        ncells = np.maximum(np.ceil((upper - lower) / cell).astype(np.int64), 1)
+        while np.prod(ncells) > 4 * positions.shape[0] + 64:
+            cell *= 1.25
+            ncells = np.maximum(np.ceil((upper - lower) / cell).astype(np.int64), 1)
+        keys = np.empty(positions.shape[0], np.int64)
+        c.cell_keys(positions, lower, 1.0 / cell, ncells, keys)
+        start, order = c.counting_sort(keys, int(np.prod(ncells)))
+        ncells = np.concatenate([ncells, np.ones(3 - self.dimension, np.int64)])
+        if self._counts.shape[0] < n_local:
+            self._counts = np.empty(n_local, np.int32)
+        counts = self._counts[:n_local]
+        while True:
+            if (self._neighbours.shape[0] < n_local
+                    or self._neighbours.shape[1] != self.capacity + 1):
+                self._neighbours = np.empty((max(n_local, self._neighbours.shape[0]),
+                                             self.capacity + 1), np.int32)
+            neighbours = self._neighbours[:n_local]
+            c.full_lists(positions, radius, n_local, ncells, keys, start, order, self.full,
+                         neighbours, counts)
             largest = int(counts.max()) if n_local else 0
             if largest <= self.capacity:
                 return neighbours, counts

@@ -35,14 +35,17 @@ KINDS: dict[str, tuple[str, str]] = {
 
 BUILTIN_PLUGINS = (
     "sphfv.equations.euler",
+    "sphfv.equations.tait",
     "sphfv.plugins.kernels",
     "sphfv.plugins.riemann",
     "sphfv.reconstructions.first_order",
+    "sphfv.reconstructions.mls_weno",
     "sphfv.timesteppers.explicit",
     "sphfv.plugins.schemes.vila",
     "sphfv.plugins.boundaries",
     "sphfv.plugins.cases.shock_tubes",
     "sphfv.plugins.cases.blast_waves",
+    "sphfv.plugins.cases.vortex",
     "sphfv.plugins.writers",
 )
 

@@ -126,8 +126,9 @@ class Vila(Scheme):
         equation_ns = namespace("equation", equation.compiled_functions())
         bound = dict(equation=equation_ns,
                      riemann=namespace("riemann", riemann.compiled_functions(), equation=equation_ns),
-                     reconstruction=namespace("reconstruction", reconstruction.compiled_functions(),
-                                              equation=equation_ns))
+                     reconstruction=namespace(
+                         "reconstruction", reconstruction.compiled_functions(), equation=equation_ns,
+                         **reconstruction.compiled_constants(equation, dimension)))
         interaction = namespace("interaction", {"pair": vila_pair, "particle": vila_particle},
                                 HAS_SOURCE=equation.has_source,
                                 CONSISTENT=self.parameters.form == "consistent", **bound)
@@ -166,7 +167,7 @@ class Vila(Scheme):
         n = state.size
         h_local = self.smoothing_length(state.volumes)
         margin = max(self.kernel.support * float(h_local.max()),
-                     self.reconstruction.stencil_radius(h_local))
+                     self.reconstruction.stencil_radius(state.volumes, self.dimension))
         ext = self.boundary.extend(state.positions, state.volumes, state.conserved, margin)
         m = ext.volumes.shape[0]
         h = h_local if m == n else h_local[ext.source]
@@ -175,8 +176,8 @@ class Vila(Scheme):
         chunks = thread_count() if n >= PARALLEL_THRESHOLD else 1
         columns = RECONSTRUCTION + self.reconstruction.columns(self.equation)
         partial, partial_speed, fields = self._buffers(chunks, n, m, columns)
-        context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, neighbours,
-                              counts, self.equation, self.particles.primitives)
+        context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, ext.source,
+                              neighbours, counts, self.equation, self.particles.primitives)
         fields[:, VOLUME] = ext.volumes
         self.reconstruction.prepare(context, fields[:, RECONSTRUCTION:])
         reconstructed = clock()

@@ -28,3 +28,19 @@ def test_capacity_grows_when_a_list_overflows():
     search = PairSearch(2)
     neighbours, counts = search(positions, np.full(300, 0.1), 300, 2.0)
     assert counts.max() > 8 and neighbours.shape[1] >= counts.max()
+
+
+@pytest.mark.parametrize("dimension", [1, 2])
+def test_stencil_lists_hold_every_particle_within_each_radius(dimension):
+    from sphfv.core.neighbours import StencilSearch
+
+    rng = np.random.default_rng(3)
+    n_local, n_ghost = 300, 50
+    positions = rng.random((n_local + n_ghost, dimension))
+    radius = (0.03 if dimension == 1 else 0.15) * (0.5 + rng.random(n_local + n_ghost))
+    neighbours, counts = StencilSearch(dimension)(positions, radius, n_local)
+    for i in range(n_local):
+        d = np.sqrt(((positions - positions[i]) ** 2).sum(axis=1))
+        expected = set(np.nonzero(d <= radius[i])[0]) - {i}
+        found = [int(j) for j in neighbours[i, :counts[i]]]
+        assert len(found) == len(set(found)) and set(found) == expected

@@ -1,0 +1,181 @@
+"""MLS-WENO reconstruction (paper section 2.1, eqs. 12-22; Avesani et al. 2014).
+
+Each particle gets a polynomial of degree M in the rescaled offset
+``xi = (x - x_i) / h_mls``, ``h_mls = sigma_mls V_i^(1/d)`` (eq. 22 in d dimensions,
+NOTES.md), that passes through the particle's own value: ``u_i(x) = u_i + sum_m w_m
+phi_m(xi)`` with the monomials ``phi_m`` of degree 1..M (eqs. 13-16). The coefficients
+are the WENO combination (eqs. 18-21) of least-squares fits on a central and several
+one-sided stencils (``sphfv.reconstructions.mls_fit``). The Vila scheme evaluates the
+polynomials of both particles of a pair at its midpoint (eqs. 8-9).
+
+``variables = "conserved"`` reconstructs q component by component (the paper);
+``"primitive"`` reconstructs the primitive variables and converts at the midpoint.
+Wherever a midpoint state has a non-positive density or pressure (any of the
+equation's positive primitives), the particle's own state is used there instead.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ..core.hookspecs import hookimpl
+from ..core.interfaces import PairContext, PluginParameters, Reconstruction
+from ..core.neighbours import StencilSearch
+from ..core.specialise import specialise
+from . import mls_fit
+
+equation = None  # bound per specialisation
+DIM = ORDER = NCOEF = 0
+PRIMITIVE = False
+POSITIVE = (0,)
+
+
+@njit(cache=True, inline="always")
+def _power(x, n):
+    result = 1.0
+    for _ in range(n):
+        result *= x
+    return result
+
+
+@njit(cache=True)
+def mls_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out):
+    nvar = q_out.shape[0]
+    nprim = w_out.shape[0]
+    h = fields[i, column]
+    own_q = column + 1
+    own_w = own_q + nvar
+    coefficients = own_w + nprim
+    x = distance * normal[0] / h
+    y = distance * normal[1] / h if DIM > 1 else 0.0
+    if PRIMITIVE:
+        reconstructed = w_out
+        own = own_w
+    else:
+        reconstructed = q_out
+        own = own_q
+    for v in range(reconstructed.shape[0]):
+        value = fields[i, own + v]
+        k = 0
+        for degree in range(1, ORDER + 1):
+            if DIM == 1:
+                value += fields[i, coefficients + k + NCOEF * v] * _power(x, degree)
+                k += 1
+            else:
+                for b in range(degree + 1):
+                    value += (fields[i, coefficients + k + NCOEF * v]
+                              * _power(x, degree - b) * _power(y, b))
+                    k += 1
+        reconstructed[v] = value
+    if PRIMITIVE:
+        equation.prim2cons(w_out, params, q_out)
+    else:
+        equation.cons2prim(q_out, params, w_out)
+    admissible = True
+    for k in POSITIVE:
+        if not w_out[k] > 0.0:
+            admissible = False
+    if not admissible:
+        for v in range(nvar):
+            q_out[v] = fields[i, own_q + v]
+        for v in range(nprim):
+            w_out[v] = fields[i, own_w + v]
+
+
+class MLSWENO(Reconstruction):
+    """MLS-WENO polynomials of degree M from a central and one-sided stencils."""
+
+    name = "mls-weno"
+    midpoint_state = staticmethod(mls_midpoint_state)
+
+    class Parameters(PluginParameters):
+        order: int = Field(2, ge=1, le=3, description="polynomial degree M")
+        sigma_mls: float = Field(4.0, gt=0.0, description="h_mls = sigma_mls V^(1/d)")
+        lambda_central: float = Field(1e5, gt=0.0, description="linear weight, central stencil")
+        lambda_sector: float = Field(1.0, gt=0.0, description="linear weight, one-sided stencils")
+        epsilon: float = Field(1e-14, gt=0.0, description="epsilon of eq. (20)")
+        power: float = Field(4.0, gt=0.0, description="r of eq. (20)")
+        variables: Literal["conserved", "primitive"] = Field(
+            "conserved", description="what is reconstructed")
+
+    def __init__(self, parameters=None):
+        super().__init__(parameters)
+        self._searches: dict[int, StencilSearch] = {}
+        self._fits: dict[int, object] = {}
+
+    def coefficient_count(self, dimension: int) -> int:
+        order = self.parameters.order
+        return order if dimension == 1 else (order + 1) * (order + 2) // 2 - 1
+
+    def _reconstructed(self, equation) -> int:
+        return equation.nprim if self.parameters.variables == "primitive" else equation.nvar
+
+    def columns(self, equation):
+        ncoef = self.coefficient_count(equation.dimension)
+        return 1 + equation.nvar + equation.nprim + ncoef * self._reconstructed(equation)
+
+    def scale(self, volumes: np.ndarray, dimension: int) -> np.ndarray:
+        """h_mls = sigma_mls V^(1/d), (M,)."""
+        root = {1: lambda v: v, 2: np.sqrt, 3: np.cbrt}[dimension]
+        return self.parameters.sigma_mls * root(volumes)
+
+    def stencil_radius(self, volumes, dimension):
+        return 2.0 * float(self.scale(volumes, dimension).max())
+
+    def compiled_constants(self, equation, dimension):
+        return {"DIM": dimension, "ORDER": self.parameters.order,
+                "NCOEF": self.coefficient_count(dimension),
+                "PRIMITIVE": self.parameters.variables == "primitive",
+                "POSITIVE": tuple(equation.primitive_variables.index(name)
+                                  for name in equation.positive_primitives) or (0,)}
+
+    def fit_module(self, dimension: int):
+        if dimension not in self._fits:
+            self._fits[dimension] = specialise(mls_fit, {}, {"DIM": dimension,
+                                                             "ORDER": self.parameters.order})
+        return self._fits[dimension]
+
+    def linear_weights(self, dimension: int) -> np.ndarray:
+        """lambda_s of the central stencil, then of the one-sided ones."""
+        p = self.parameters
+        return np.array([p.lambda_central] + [p.lambda_sector] * (2 if dimension == 1 else 8))
+
+    def coefficients(self, positions, volumes, values, n_local, weights=None):
+        """WENO coefficients (n_local, ncoef * nv) of ``values (M, nv)`` at positions (M, d)
+        with the linear weights ``weights`` (default ``linear_weights``); a weight of zero
+        leaves a stencil out."""
+        dimension = positions.shape[1]
+        if dimension not in self._searches:
+            self._searches[dimension] = StencilSearch(dimension)
+        scale = self.scale(volumes, dimension)
+        neighbours, counts = self._searches[dimension](positions, 2.0 * scale, n_local)
+        p = self.parameters
+        weights = self.linear_weights(dimension) if weights is None else np.asarray(weights, float)
+        out = np.empty((n_local, self.coefficient_count(dimension) * values.shape[1]))
+        self.fit_module(dimension).weno_coefficients(
+            positions, scale, np.ascontiguousarray(values), n_local, neighbours, counts,
+            weights, p.epsilon, p.power, out)
+        return out
+
+    def prepare(self, context: PairContext, out):
+        equation = context.equation
+        nvar, nprim, n = equation.nvar, equation.nprim, context.n_local
+        dimension = context.positions.shape[1]
+        primitive = context.primitives(context.conserved)
+        values = primitive if self.parameters.variables == "primitive" else context.conserved
+        coefficients = self.coefficients(context.positions, context.volumes, values, n)
+        out[:, 0] = self.scale(context.volumes, dimension)
+        out[:, 1:1 + nvar] = context.conserved
+        out[:, 1 + nvar:1 + nvar + nprim] = primitive
+        block = out[:, 1 + nvar + nprim:]
+        block[:n] = coefficients
+        block[n:] = coefficients[context.source[n:]]
+
+
+@hookimpl
+def register_reconstructions(register):
+    register(MLSWENO)
