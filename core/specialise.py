@@ -113,6 +113,11 @@ def namespace(name: str, functions: dict[str, Any], **bound: Any) -> Namespace:
         else:
             sources.add(f"constant:{key}={other!r}")
     compiled = {key: _inline_copy(fn, dict(bound), memo, sources) for key, fn in functions.items()}
+    # Which function is bound under which name decides the code as much as the source
+    # files do: two namespaces over one file must not share a cache entry.
+    for key, fn in functions.items():
+        python = _python_function(fn)
+        sources.add(f"function:{name}.{key}={python.__module__}.{python.__qualname__}")
     return Namespace(name, compiled, sources)
 
 
@@ -123,7 +128,7 @@ def _digest(template: types.ModuleType, bindings: dict[str, Any], constants: dic
         parts.append(name)
         for source in sorted(bindings[name].__sources__):
             parts.append(source)
-            if not source.startswith(("code:", "constant:")):
+            if not source.startswith(("code:", "constant:", "function:")):
                 parts.append(hashlib.sha256(Path(source).read_bytes()).hexdigest())
     parts += [f"{name}={constants[name]!r}" for name in sorted(constants)]
     parts.append(repr(key))
