@@ -42,6 +42,7 @@ BUILTIN_PLUGINS = (
     "sphfv.reconstructions.mls_weno",
     "sphfv.timesteppers.explicit",
     "sphfv.plugins.schemes.vila",
+    "sphfv.plugins.schemes.standard_sph",
     "sphfv.plugins.boundaries",
     "sphfv.plugins.cases.shock_tubes",
     "sphfv.plugins.cases.blast_waves",
