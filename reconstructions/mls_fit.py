@@ -187,3 +187,22 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                                 combined += omega * fitted[s, m, v]
                         combined /= normaliser
                     out[i, m + ncoef * v] = combined
+
+
+@njit(cache=True, parallel=True)
+def local_bounds(values, columns, relaxation, n_local, neighbours, counts, lower, upper):
+    """Bounds of ``values[:, columns]`` over each local particle and its stencil
+    neighbours, widened by ``relaxation`` times their range: ``lower``/``upper``
+    (n_local, len(columns))."""
+    for i in prange(n_local):
+        for k in range(columns.shape[0]):
+            v = columns[k]
+            smallest = values[i, v]
+            largest = values[i, v]
+            for m in range(counts[i]):
+                value = values[neighbours[i, m], v]
+                smallest = min(smallest, value)
+                largest = max(largest, value)
+            margin = relaxation * (largest - smallest)
+            lower[i, k] = smallest - margin
+            upper[i, k] = largest + margin

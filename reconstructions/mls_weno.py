@@ -10,8 +10,14 @@ polynomials of both particles of a pair at its midpoint (eqs. 8-9).
 
 ``variables = "conserved"`` reconstructs q component by component (the paper);
 ``"primitive"`` reconstructs the primitive variables and converts at the midpoint.
-Wherever a midpoint state has a non-positive density or pressure (any of the
-equation's positive primitives), the particle's own state is used there instead.
+
+Beyond the paper (docs/theory.md, "Robustness"): a midpoint state whose density or
+pressure (the equation's positive primitives) leaves the range of the particle's stencil
+neighbourhood, widened by ``bounds_relaxation`` times that range, is replaced by the
+particle's own state: an a-posteriori order reduction at that midpoint, in the spirit of
+MOOD's discrete maximum principle (Clain, Diot, Loubère 2011; Nogueira et al. 2016).
+Without it the strong blast EP2 produces midpoint densities near zero next to the
+contact, their sound speeds collapse the time step and M = 3 fails.
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ from . import mls_fit
 equation = None  # bound per specialisation
 DIM = ORDER = NCOEF = 0
 PRIMITIVE = False
-POSITIVE = (0,)
+POSITIVE = (0,)  # indices of the positive primitives, bound per specialisation
 
 
 @njit(cache=True, inline="always")
@@ -49,7 +55,8 @@ def mls_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out
     h = fields[i, column]
     own_q = column + 1
     own_w = own_q + nvar
-    coefficients = own_w + nprim
+    bounds = own_w + nprim
+    coefficients = bounds + 2 * len(POSITIVE)
     x = distance * normal[0] / h
     y = distance * normal[1] / h if DIM > 1 else 0.0
     if PRIMITIVE:
@@ -76,9 +83,12 @@ def mls_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out
     else:
         equation.cons2prim(q_out, params, w_out)
     admissible = True
+    b = bounds
     for k in POSITIVE:
-        if not w_out[k] > 0.0:
+        value = w_out[k]
+        if not (value > 0.0 and value >= fields[i, b] and value <= fields[i, b + 1]):
             admissible = False
+        b += 2
     if not admissible:
         for v in range(nvar):
             q_out[v] = fields[i, own_q + v]
@@ -101,6 +111,9 @@ class MLSWENO(Reconstruction):
         power: float = Field(4.0, gt=0.0, description="r of eq. (20)")
         variables: Literal["conserved", "primitive"] = Field(
             "conserved", description="what is reconstructed")
+        bounds_relaxation: float = Field(
+            0.01, ge=0.0, description="allowed excursion of midpoint density and pressure "
+                                      "beyond the stencil's range, as a fraction of it")
 
     def __init__(self, parameters=None):
         super().__init__(parameters)
@@ -114,9 +127,14 @@ class MLSWENO(Reconstruction):
     def _reconstructed(self, equation) -> int:
         return equation.nprim if self.parameters.variables == "primitive" else equation.nvar
 
+    def _positive(self, equation) -> np.ndarray:
+        return np.array([equation.primitive_variables.index(name)
+                         for name in equation.positive_primitives], np.int64)
+
     def columns(self, equation):
         ncoef = self.coefficient_count(equation.dimension)
-        return 1 + equation.nvar + equation.nprim + ncoef * self._reconstructed(equation)
+        bounds = 2 * len(equation.positive_primitives)
+        return 1 + equation.nvar + equation.nprim + bounds + ncoef * self._reconstructed(equation)
 
     def scale(self, volumes: np.ndarray, dimension: int) -> np.ndarray:
         """h_mls = sigma_mls V^(1/d), (M,)."""
@@ -130,8 +148,7 @@ class MLSWENO(Reconstruction):
         return {"DIM": dimension, "ORDER": self.parameters.order,
                 "NCOEF": self.coefficient_count(dimension),
                 "PRIMITIVE": self.parameters.variables == "primitive",
-                "POSITIVE": tuple(equation.primitive_variables.index(name)
-                                  for name in equation.positive_primitives) or (0,)}
+                "POSITIVE": tuple(int(k) for k in self._positive(equation))}
 
     def fit_module(self, dimension: int):
         if dimension not in self._fits:
@@ -144,15 +161,19 @@ class MLSWENO(Reconstruction):
         p = self.parameters
         return np.array([p.lambda_central] + [p.lambda_sector] * (2 if dimension == 1 else 8))
 
-    def coefficients(self, positions, volumes, values, n_local, weights=None):
+    def _lists(self, positions, volumes, n_local):
+        dimension = positions.shape[1]
+        if dimension not in self._searches:
+            self._searches[dimension] = StencilSearch(dimension)
+        return self._searches[dimension](positions, 2.0 * self.scale(volumes, dimension), n_local)
+
+    def coefficients(self, positions, volumes, values, n_local, weights=None, lists=None):
         """WENO coefficients (n_local, ncoef * nv) of ``values (M, nv)`` at positions (M, d)
         with the linear weights ``weights`` (default ``linear_weights``); a weight of zero
         leaves a stencil out."""
         dimension = positions.shape[1]
-        if dimension not in self._searches:
-            self._searches[dimension] = StencilSearch(dimension)
         scale = self.scale(volumes, dimension)
-        neighbours, counts = self._searches[dimension](positions, 2.0 * scale, n_local)
+        neighbours, counts = lists or self._lists(positions, volumes, n_local)
         p = self.parameters
         weights = self.linear_weights(dimension) if weights is None else np.asarray(weights, float)
         out = np.empty((n_local, self.coefficient_count(dimension) * values.shape[1]))
@@ -167,13 +188,25 @@ class MLSWENO(Reconstruction):
         dimension = context.positions.shape[1]
         primitive = context.primitives(context.conserved)
         values = primitive if self.parameters.variables == "primitive" else context.conserved
-        coefficients = self.coefficients(context.positions, context.volumes, values, n)
+        lists = self._lists(context.positions, context.volumes, n)
+        coefficients = self.coefficients(context.positions, context.volumes, values, n,
+                                         lists=lists)
+        positive = self._positive(equation)
+        lower = np.empty((n, positive.size))
+        upper = np.empty((n, positive.size))
+        self.fit_module(dimension).local_bounds(primitive, positive,
+                                                self.parameters.bounds_relaxation, n,
+                                                *lists, lower, upper)
         out[:, 0] = self.scale(context.volumes, dimension)
         out[:, 1:1 + nvar] = context.conserved
         out[:, 1 + nvar:1 + nvar + nprim] = primitive
-        block = out[:, 1 + nvar + nprim:]
-        block[:n] = coefficients
-        block[n:] = coefficients[context.source[n:]]
+        bounds = out[:, 1 + nvar + nprim:1 + nvar + nprim + 2 * positive.size]
+        block = out[:, 1 + nvar + nprim + 2 * positive.size:]
+        for rows, data in ((slice(0, n), None), (slice(n, None), context.source[n:])):
+            take = (lambda a: a) if data is None else (lambda a: a[data])
+            bounds[rows, 0::2] = take(lower)
+            bounds[rows, 1::2] = take(upper)
+            block[rows] = take(coefficients)
 
 
 @hookimpl

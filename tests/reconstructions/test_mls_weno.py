@@ -135,3 +135,36 @@ def test_weno_does_not_overshoot_a_step_where_the_central_fit_does():
     # Measured: WENO overshoots the unit jump by 5e-52, the central stencil alone by 0.092.
     assert weno < 1e-3
     assert central > 0.05
+
+
+@pytest.fixture(scope="module")
+def first_order_sod_error(tmp_path_factory):
+    from sphfv import Simulation
+
+    simulation = Simulation.from_config({"case": {"name": "sod"}, "output": {
+        "directory": str(tmp_path_factory.mktemp("sod1"))}})
+    simulation.run()
+    exact = simulation.case.reference(simulation.equation, simulation.state.time,
+                                      simulation.state.positions)
+    return float(np.mean(np.abs(simulation.primitives()[:, 0] - exact["rho"])))
+
+
+# RK-WENO-SPH on Sod, 400 particles, t = 0.2, the paper's constants (lambda_0 = 1e5,
+# conserved variables): measured L1(rho) = 0.00758 (M = 1), 0.00845 (M = 2),
+# 0.00715 (M = 3), against 0.01327 for first-order V&BM.
+@pytest.mark.parametrize("order,bound", [(1, 0.0085), (2, 0.0093), (3, 0.0080)])
+def test_sod_with_rk_weno_sph_stays_positive_and_beats_first_order(tmp_path, order, bound,
+                                                                   first_order_sod_error):
+    from sphfv import Simulation
+
+    simulation = Simulation.from_config({
+        "case": {"name": "sod"}, "reconstruction": {"name": "mls-weno", "order": order},
+        "output": {"directory": str(tmp_path)}})
+    simulation.run()
+    primitive = simulation.primitives()
+    exact = simulation.case.reference(simulation.equation, simulation.state.time,
+                                      simulation.state.positions)
+    error = float(np.mean(np.abs(primitive[:, 0] - exact["rho"])))
+    assert primitive[:, 0].min() > 0 and primitive[:, 2].min() > 0
+    assert error < bound
+    assert error < 0.7 * first_order_sod_error
