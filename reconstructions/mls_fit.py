@@ -46,80 +46,144 @@ def power(x, n):
 
 @njit(cache=True, inline="always")
 def basis(x, y, row, out):
-    """Monomials x^a y^b, a + b = 1..ORDER, ordered by degree then by b."""
+    """Monomials x^a y^b, a + b = 1..ORDER, ordered by degree then by b, into column
+    ``row`` of ``out (ncoef, rows)``."""
     k = 0
     for degree in range(1, ORDER + 1):
         if DIM == 1:
-            out[row, k] = power(x, degree)
+            out[k, row] = power(x, degree)
             k += 1
         else:
             for b in range(degree + 1):
-                out[row, k] = power(x, degree - b) * power(y, b)
+                out[k, row] = power(x, degree - b) * power(y, b)
                 k += 1
 
 
 @njit(cache=True, inline="always")
-def in_stencil(s, x, y, distance):
-    """Whether a neighbour at scaled offset (x, y) belongs to stencil s."""
-    if s == 0:
-        return distance <= 1.0
-    if distance > 2.0:
-        return False
+def sector(x, y):
+    """The one-sided stencil (1, 2, ...) of a neighbour at scaled offset (x, y): left or
+    right in 1D; in 2D the 45-degree sector [(s-1) pi/4, s pi/4) of its angle, found by
+    comparisons (atan2 for each of ~200 neighbours cost a third of the fit)."""
     if DIM == 1:
-        return (x < 0.0) if s == 1 else (x > 0.0)
-    angle = math.atan2(y, x)
-    if angle < 0.0:
-        angle += 2.0 * math.pi
-    sector = min(int(angle / (0.25 * math.pi)), 7)
-    return sector == s - 1
+        return 1 if x < 0.0 else 2
+    if y >= 0.0:
+        if x > 0.0:
+            return 1 if y < x else 2
+        return 3 if y > -x else 4
+    if x < 0.0:
+        return 5 if -y < -x else 6
+    return 7 if -y > x else 8
 
 
 @njit(cache=True)
 def least_squares(matrix, rows, rhs, columns, solution, work):
-    """Solve min |matrix[:rows] x - rhs[:rows]| for every column of rhs by Householder
-    QR, in place. Returns False if the matrix is rank deficient."""
-    unknowns = matrix.shape[1]
+    """Solve min |A x - b| for the ``rows`` equations stored transposed, ``matrix
+    (unknowns, rows)`` = A^T and ``rhs (columns, rows)`` = B^T (so that every sweep runs
+    over contiguous memory), by Householder QR in place. ``solution (unknowns,
+    columns)``. Returns False if A is rank deficient."""
+    unknowns = matrix.shape[0]
     largest = 0.0
     for col in range(unknowns):
+        a = matrix[col]
         norm = 0.0
         for r in range(col, rows):
-            norm += matrix[r, col] * matrix[r, col]
+            norm += a[r] * a[r]
         norm = math.sqrt(norm)
         if norm == 0.0:
             return False
-        alpha = -norm if matrix[col, col] >= 0.0 else norm
+        alpha = -norm if a[col] >= 0.0 else norm
         for r in range(col, rows):
-            work[r] = matrix[r, col]
+            work[r] = a[r]
         work[col] -= alpha
         length = 0.0
         for r in range(col, rows):
             length += work[r] * work[r]
-        matrix[col, col] = alpha
+        a[col] = alpha
         largest = max(largest, abs(alpha))
         if length > 0.0:
             for other in range(col + 1, unknowns):
+                b = matrix[other]
                 dot = 0.0
                 for r in range(col, rows):
-                    dot += work[r] * matrix[r, other]
+                    dot += work[r] * b[r]
                 factor = 2.0 * dot / length
                 for r in range(col, rows):
-                    matrix[r, other] -= factor * work[r]
+                    b[r] -= factor * work[r]
             for v in range(columns):
+                b = rhs[v]
                 dot = 0.0
                 for r in range(col, rows):
-                    dot += work[r] * rhs[r, v]
+                    dot += work[r] * b[r]
                 factor = 2.0 * dot / length
                 for r in range(col, rows):
-                    rhs[r, v] -= factor * work[r]
+                    b[r] -= factor * work[r]
     for col in range(unknowns):
         if abs(matrix[col, col]) < 1e-10 * largest:
             return False
     for v in range(columns):
         for col in range(unknowns - 1, -1, -1):
-            value = rhs[col, v]
+            value = rhs[v, col]
             for other in range(col + 1, unknowns):
-                value -= matrix[col, other] * solution[other, v]
+                value -= matrix[other, col] * solution[other, v]
             solution[col, v] = value / matrix[col, col]
+    return True
+
+
+@njit(cache=True)
+def normal_equations(matrix, rows, rhs, columns, solution, gram, scaling):
+    """Solve the same least-squares problem as ``least_squares`` through the normal
+    equations of the column-equilibrated matrix, by Cholesky: about a fifth of the
+    work of QR, and accurate while cond(A)^2 eps is small: measured worst errors on
+    polynomials of degree M from every stencil are 1.1e-13 (M = 2, 2D) here against
+    1.6e-11 (M = 3, 2D; 6.8e-14 with QR), so M = 3 keeps QR.
+    ``gram (unknowns, unknowns + columns)`` is work space. False if rank deficient."""
+    unknowns = matrix.shape[0]
+    for a in range(unknowns):
+        norm = 0.0
+        for r in range(rows):
+            norm += matrix[a, r] * matrix[a, r]
+        if norm == 0.0:
+            return False
+        scaling[a] = 1.0 / math.sqrt(norm)
+    for a in range(unknowns):
+        for b in range(a + 1):
+            dot = 0.0
+            for r in range(rows):
+                dot += matrix[a, r] * matrix[b, r]
+            gram[a, b] = dot * scaling[a] * scaling[b]
+        for v in range(columns):
+            dot = 0.0
+            for r in range(rows):
+                dot += matrix[a, r] * rhs[v, r]
+            gram[a, unknowns + v] = dot * scaling[a]
+    smallest = 1.0
+    for a in range(unknowns):
+        diagonal = gram[a, a]
+        for b in range(a):
+            diagonal -= gram[a, b] * gram[a, b]
+        if diagonal <= 1e-12:
+            return False
+        smallest = min(smallest, diagonal)
+        diagonal = math.sqrt(diagonal)
+        gram[a, a] = diagonal
+        for c in range(a + 1, unknowns):
+            value = gram[c, a]
+            for b in range(a):
+                value -= gram[c, b] * gram[a, b]
+            gram[c, a] = value / diagonal
+    for v in range(columns):
+        for a in range(unknowns):
+            value = gram[a, unknowns + v]
+            for b in range(a):
+                value -= gram[a, b] * solution[b, v]
+            solution[a, v] = value / gram[a, a]
+        for a in range(unknowns - 1, -1, -1):
+            value = solution[a, v]
+            for b in range(a + 1, unknowns):
+                value -= gram[b, a] * solution[b, v]
+            solution[a, v] = value / gram[a, a]
+        for a in range(unknowns):
+            solution[a, v] *= scaling[a]
     return True
 
 
@@ -140,9 +204,15 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
     for c in prange(chunks):
         offsets = np.empty((capacity, 2))
         distance = np.empty(capacity)
-        matrix = np.empty((capacity, ncoef))
-        rhs = np.empty((capacity, nv))
+        sectors = np.empty(capacity, np.int64)
+        members = np.empty(capacity, np.int64)
+        first = np.empty(nstencil + 1, np.int64)
+        cursor = np.empty(nstencil + 1, np.int64)
+        matrix = np.empty((ncoef, capacity))
+        rhs = np.empty((nv, capacity))
         work = np.empty(capacity)
+        gram = np.empty((ncoef, ncoef + nv))
+        scaling = np.empty(ncoef)
         fitted = np.empty((nstencil, ncoef, nv))
         smoothness = np.empty((nstencil, nv))
         valid = np.empty(nstencil, np.bool_)
@@ -156,17 +226,49 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 offsets[k, 0] = x
                 offsets[k, 1] = y
                 distance[k] = math.sqrt(x * x + y * y)
+                sectors[k] = sector(x, y)
+            # Bucket the neighbours by one-sided stencil (a counting sort), so that each
+            # fit reads only its own rows: stencil s holds members[first[s]:first[s+1]].
+            for s in range(nstencil + 1):
+                first[s] = 0
+            for k in range(count):
+                if distance[k] <= 2.0:
+                    first[sectors[k]] += 1
+            total = 0
+            for s in range(nstencil):
+                size = first[s]
+                first[s] = total
+                cursor[s] = total
+                total += size
+            first[nstencil] = total
+            for k in range(count):
+                if distance[k] <= 2.0:
+                    members[cursor[sectors[k]]] = k
+                    cursor[sectors[k]] += 1
             for s in range(nstencil):
                 rows = 0
-                for k in range(count):
-                    if in_stencil(s, offsets[k, 0], offsets[k, 1], distance[k]):
+                if s == 0:
+                    for k in range(count):
+                        if distance[k] <= 1.0:
+                            basis(offsets[k, 0], offsets[k, 1], rows, matrix)
+                            j = neighbours[i, k]
+                            for v in range(nv):
+                                rhs[v, rows] = values[j, v] - values[i, v]
+                            rows += 1
+                else:
+                    for t in range(first[s], first[s + 1]):
+                        k = members[t]
                         basis(offsets[k, 0], offsets[k, 1], rows, matrix)
                         j = neighbours[i, k]
                         for v in range(nv):
-                            rhs[rows, v] = values[j, v] - values[i, v]
+                            rhs[v, rows] = values[j, v] - values[i, v]
                         rows += 1
-                valid[s] = rows > ncoef + 1 and least_squares(
-                    matrix, rows, rhs, nv, fitted[s], work)
+                if ORDER <= 2:
+                    valid[s] = rows > ncoef + 1 and normal_equations(
+                        matrix, rows, rhs, nv, fitted[s], gram, scaling)
+                else:
+                    valid[s] = rows > ncoef + 1 and least_squares(
+                        matrix, rows, rhs, nv, fitted[s], work)
                 if valid[s]:
                     for v in range(nv):
                         total = 0.0
