@@ -48,6 +48,24 @@ def _power(x, n):
     return result
 
 
+@njit(cache=True, inline="always")
+def _evaluate(fields, own, coefficients, i, x, y, out):
+    """out[v] = u_i,v + sum_m w_m,v phi_m(x, y) from particle i's row of fields."""
+    for v in range(out.shape[0]):
+        value = fields[i, own + v]
+        k = 0
+        for degree in range(1, ORDER + 1):
+            if DIM == 1:
+                value += fields[i, coefficients + k + NCOEF * v] * _power(x, degree)
+                k += 1
+            else:
+                for b in range(degree + 1):
+                    value += (fields[i, coefficients + k + NCOEF * v]
+                              * _power(x, degree - b) * _power(y, b))
+                    k += 1
+        out[v] = value
+
+
 @njit(cache=True)
 def mls_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out):
     nvar = q_out.shape[0]
@@ -60,40 +78,23 @@ def mls_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out
     x = distance * normal[0] / h
     y = distance * normal[1] / h if DIM > 1 else 0.0
     if PRIMITIVE:
-        reconstructed = w_out
-        own = own_w
-    else:
-        reconstructed = q_out
-        own = own_q
-    for v in range(reconstructed.shape[0]):
-        value = fields[i, own + v]
-        k = 0
-        for degree in range(1, ORDER + 1):
-            if DIM == 1:
-                value += fields[i, coefficients + k + NCOEF * v] * _power(x, degree)
-                k += 1
-            else:
-                for b in range(degree + 1):
-                    value += (fields[i, coefficients + k + NCOEF * v]
-                              * _power(x, degree - b) * _power(y, b))
-                    k += 1
-        reconstructed[v] = value
-    if PRIMITIVE:
+        _evaluate(fields, own_w, coefficients, i, x, y, w_out)
         equation.prim2cons(w_out, params, q_out)
     else:
+        _evaluate(fields, own_q, coefficients, i, x, y, q_out)
         equation.cons2prim(q_out, params, w_out)
     admissible = True
-    b = bounds
-    for k in POSITIVE:
-        value = w_out[k]
-        if not (value > 0.0 and value >= fields[i, b] and value <= fields[i, b + 1]):
-            admissible = False
-        b += 2
-    if not admissible:
-        for v in range(nvar):
-            q_out[v] = fields[i, own_q + v]
-        for v in range(nprim):
-            w_out[v] = fields[i, own_w + v]
+    for m in range(len(POSITIVE)):
+        value = w_out[POSITIVE[m]]
+        lower = fields[i, bounds + 2 * m]
+        upper = fields[i, bounds + 2 * m + 1]
+        admissible = admissible and value > 0.0 and value >= lower and value <= upper
+    # A select per entry, not a branch around the copy: with the branch the pair loop
+    # ran 4.4 times slower (measured 4.8 against 1.1 us per particle).
+    for v in range(nvar):
+        q_out[v] = q_out[v] if admissible else fields[i, own_q + v]
+    for v in range(nprim):
+        w_out[v] = w_out[v] if admissible else fields[i, own_w + v]
 
 
 class MLSWENO(Reconstruction):
