@@ -187,6 +187,32 @@ def normal_equations(matrix, rows, rhs, columns, solution, gram, scaling):
     return True
 
 
+@njit(cache=True, inline="always")
+def combine(fitted, smoothness, valid, weights, epsilon, exponent, omega, out):
+    """The WENO combination (eqs. 18-20) of the valid fits ``fitted (stencils, ncoef,
+    nv)`` into ``out (ncoef * nv,)``; zero (first order) if no stencil is valid."""
+    nstencil, ncoef, nv = fitted.shape
+    for v in range(nv):
+        normaliser = 0.0
+        for s in range(nstencil):
+            omega[s] = weights[s] / (epsilon + smoothness[s, v]) ** exponent if valid[s] else 0.0
+            normaliser += omega[s]
+        for m in range(ncoef):
+            combined = 0.0
+            for s in range(nstencil):
+                combined += omega[s] * fitted[s, m, v] if valid[s] else 0.0
+            out[m + ncoef * v] = combined / normaliser if normaliser > 0.0 else 0.0
+
+
+@njit(cache=True)
+def combine_all(fitted, smoothness, valid, weights, epsilon, exponent, out):
+    """``combine`` for many particles (fitted (N, stencils, ncoef, nv), ...): the weights'
+    share of the reconstruction's cost, for the benchmark."""
+    omega = np.empty(fitted.shape[1])
+    for i in range(fitted.shape[0]):
+        combine(fitted[i], smoothness[i], valid[i], weights, epsilon, exponent, omega, out[i])
+
+
 @njit(cache=True, parallel=True)
 def weno_coefficients(positions, scale, values, n_local, neighbours, counts, weights,
                       epsilon, exponent, out):
@@ -216,6 +242,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
         fitted = np.empty((nstencil, ncoef, nv))
         smoothness = np.empty((nstencil, nv))
         valid = np.empty(nstencil, np.bool_)
+        omega = np.empty(nstencil)
         for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
             h = scale[i]
             count = counts[i]
@@ -275,20 +302,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                         for m in range(ncoef):
                             total += fitted[s, m, v] * fitted[s, m, v]
                         smoothness[s, v] = total
-            for v in range(nv):
-                normaliser = 0.0
-                for s in range(nstencil):
-                    if valid[s]:
-                        normaliser += weights[s] / (epsilon + smoothness[s, v]) ** exponent
-                for m in range(ncoef):
-                    combined = 0.0
-                    if normaliser > 0.0:
-                        for s in range(nstencil):
-                            if valid[s]:
-                                omega = weights[s] / (epsilon + smoothness[s, v]) ** exponent
-                                combined += omega * fitted[s, m, v]
-                        combined /= normaliser
-                    out[i, m + ncoef * v] = combined
+            combine(fitted, smoothness, valid, weights, epsilon, exponent, omega, out[i])
 
 
 @njit(cache=True, parallel=True)

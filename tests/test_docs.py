@@ -12,3 +12,12 @@ def test_extending_tutorial_code_runs():
     assert len(blocks) >= 4
     namespace: dict = {"__name__": "tutorial"}
     exec(compile("\n".join(blocks), str(DOCS / "extending.md"), "exec"), namespace)
+
+
+def test_every_example_configuration_is_valid():
+    from sphfv.core.config import load_config
+
+    examples = sorted((DOCS / "examples").glob("*.toml"))
+    assert examples
+    for path in examples:
+        load_config(path)
