@@ -192,11 +192,11 @@ def cell_offsets(dimension: int) -> tuple[np.ndarray, np.ndarray]:
             np.array([o + pad for o in everything], dtype=np.int64))
 
 
-class PairSearch:
-    """Half neighbour lists of the local particles among locals and ghosts.
+class _CellSearch:
+    """What the searches share: the specialised loops, the cell grid, and list buffers
+    kept between calls (a run allocates them once) that grow when a row overflows."""
 
-    Buffers are kept between calls, so a run allocates them once.
-    """
+    initial_capacity = 8
 
     def __init__(self, dimension: int):
         from . import neighbours as template
@@ -205,12 +205,13 @@ class PairSearch:
         self.dimension = dimension
         self.compiled = specialise(template, {}, {"DIM": dimension})
         self.forward, self.full = cell_offsets(dimension)
-        self.capacity = 8
+        self.capacity = self.initial_capacity
         self._neighbours = np.empty((0, self.capacity + 1), np.int32)
         self._counts = np.empty(0, np.int32)
 
     def grid(self, positions: np.ndarray, reach: float):
-        """Cell geometry covering ``positions`` with cells no smaller than ``reach``."""
+        """Cell geometry covering ``positions`` with cells no smaller than ``reach``
+        (larger if that would make more than about four cells per particle)."""
         lower, upper = self.compiled.bounding_box(positions)
         extent = upper - lower
         cell = max(reach, 1e-300)
@@ -221,25 +222,16 @@ class PairSearch:
             ncells = np.maximum(np.ceil(extent / cell).astype(np.int64), 1)
         return lower, cell, ncells
 
-    def cell_order(self, positions: np.ndarray, reach: float) -> np.ndarray:
-        """The permutation that sorts particles by cell (stable within a cell)."""
+    def _keys(self, positions: np.ndarray, reach: float):
+        """Cell keys of the positions, the cell count and the grid shape padded to 3."""
         lower, cell, ncells = self.grid(positions, reach)
         keys = np.empty(positions.shape[0], np.int64)
         self.compiled.cell_keys(positions, lower, 1.0 / cell, ncells, keys)
-        return self.compiled.counting_sort(keys, int(np.prod(ncells)))[1]
+        padded = np.concatenate([ncells, np.ones(3 - self.dimension, np.int64)])
+        return keys, int(np.prod(ncells)), padded
 
-    def __call__(self, positions: np.ndarray, smoothing_length: np.ndarray, n_local: int,
-                 support: float) -> tuple[np.ndarray, np.ndarray]:
-        """``neighbours (n_local, cap)`` int32 and ``counts (n_local,)`` int32."""
-        c = self.compiled
-        reach = support * float(smoothing_length.max())
-        lower, cell, ncells = self.grid(positions, reach)
-        keys = np.empty(positions.shape[0], np.int64)
-        c.cell_keys(positions, lower, 1.0 / cell, ncells, keys)
-        ncell = int(np.prod(ncells))
-        ncells = np.concatenate([ncells, np.ones(3 - self.dimension, np.int64)])
-        local_start, local_order = c.counting_sort(keys[:n_local], ncell)
-        ghost_start, ghost_order = c.counting_sort(keys[n_local:], ncell)
+    def _fill(self, n_local: int, search) -> tuple[np.ndarray, np.ndarray]:
+        """Run ``search(neighbours, counts)`` until no row overflows its capacity."""
         if self._counts.shape[0] < n_local:
             self._counts = np.empty(n_local, np.int32)
         counts = self._counts[:n_local]
@@ -249,59 +241,50 @@ class PairSearch:
                 self._neighbours = np.empty((max(n_local, self._neighbours.shape[0]),
                                              self.capacity + 1), np.int32)
             neighbours = self._neighbours[:n_local]
-            c.half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
-                         local_start, local_order, ghost_start, ghost_order,
-                         self.forward, self.full, neighbours, counts)
+            search(neighbours, counts)
             largest = int(counts.max()) if n_local else 0
             if largest <= self.capacity:
                 return neighbours, counts
             self.capacity = largest + largest // 4 + 4
 
 
-class StencilSearch:
+class PairSearch(_CellSearch):
+    """Half neighbour lists of the local particles among locals and ghosts."""
+
+    def cell_order(self, positions: np.ndarray, reach: float) -> np.ndarray:
+        """The permutation that sorts particles by cell (stable within a cell)."""
+        keys, ncell, _ = self._keys(positions, reach)
+        return self.compiled.counting_sort(keys, ncell)[1]
+
+    def __call__(self, positions: np.ndarray, smoothing_length: np.ndarray, n_local: int,
+                 support: float) -> tuple[np.ndarray, np.ndarray]:
+        """``neighbours (n_local, cap + 1)`` int32 and ``counts (n_local,)`` int32: the
+        pairs within ``support * h_ij``."""
+        c = self.compiled
+        keys, ncell, ncells = self._keys(positions, support * float(smoothing_length.max()))
+        local_start, local_order = c.counting_sort(keys[:n_local], ncell)
+        ghost_start, ghost_order = c.counting_sort(keys[n_local:], ncell)
+        return self._fill(n_local, lambda neighbours, counts: c.half_pairs(
+            positions, smoothing_length, n_local, support, ncells, keys, local_start,
+            local_order, ghost_start, ghost_order, self.forward, self.full, neighbours,
+            counts))
+
+
+class StencilSearch(_CellSearch):
     """Full neighbour lists with a radius per particle (reconstruction stencils)."""
 
-    def __init__(self, dimension: int):
-        from . import neighbours as template
-        from .specialise import specialise
-
-        self.dimension = dimension
-        self.compiled = specialise(template, {}, {"DIM": dimension})
-        self.full = cell_offsets(dimension)[1]
-        self.capacity = 16
-        self._neighbours = np.empty((0, self.capacity + 1), np.int32)
-        self._counts = np.empty(0, np.int32)
+    initial_capacity = 16
 
     def __call__(self, positions: np.ndarray, radius: np.ndarray,
                  n_local: int) -> tuple[np.ndarray, np.ndarray]:
         """``neighbours (n_local, cap + 1)`` int32 and ``counts (n_local,)``: particle i's
         neighbours within ``radius[i]`` among all M positions (itself excluded)."""
         c = self.compiled
-        lower, upper = c.bounding_box(positions)
-        cell = max(float(radius.max()), 1e-300)
-        ncells = np.maximum(np.ceil((upper - lower) / cell).astype(np.int64), 1)
-        while np.prod(ncells) > 4 * positions.shape[0] + 64:
-            cell *= 1.25
-            ncells = np.maximum(np.ceil((upper - lower) / cell).astype(np.int64), 1)
-        keys = np.empty(positions.shape[0], np.int64)
-        c.cell_keys(positions, lower, 1.0 / cell, ncells, keys)
-        start, order = c.counting_sort(keys, int(np.prod(ncells)))
-        ncells = np.concatenate([ncells, np.ones(3 - self.dimension, np.int64)])
-        if self._counts.shape[0] < n_local:
-            self._counts = np.empty(n_local, np.int32)
-        counts = self._counts[:n_local]
-        while True:
-            if (self._neighbours.shape[0] < n_local
-                    or self._neighbours.shape[1] != self.capacity + 1):
-                self._neighbours = np.empty((max(n_local, self._neighbours.shape[0]),
-                                             self.capacity + 1), np.int32)
-            neighbours = self._neighbours[:n_local]
-            c.full_lists(positions, radius, n_local, ncells, keys, start, order, self.full,
-                         neighbours, counts)
-            largest = int(counts.max()) if n_local else 0
-            if largest <= self.capacity:
-                return neighbours, counts
-            self.capacity = largest + largest // 4 + 4
+        keys, ncell, ncells = self._keys(positions, float(radius.max()))
+        start, order = c.counting_sort(keys, ncell)
+        return self._fill(n_local, lambda neighbours, counts: c.full_lists(
+            positions, radius, n_local, ncells, keys, start, order, self.full, neighbours,
+            counts))
 
 
 def brute_force_pairs(positions: np.ndarray, smoothing_length: np.ndarray, n_local: int,

@@ -33,19 +33,12 @@ from ..core.interfaces import PairContext, PluginParameters, Reconstruction
 from ..core.neighbours import StencilSearch
 from ..core.specialise import specialise
 from . import mls_fit
+from .mls_fit import power
 
 equation = None  # bound per specialisation
 DIM = ORDER = NCOEF = 0
 PRIMITIVE = False
 POSITIVE = (0,)  # indices of the positive primitives, bound per specialisation
-
-
-@njit(cache=True, inline="always")
-def _power(x, n):
-    result = 1.0
-    for _ in range(n):
-        result *= x
-    return result
 
 
 @njit(cache=True, inline="always")
@@ -56,12 +49,12 @@ def _evaluate(fields, own, coefficients, i, x, y, out):
         k = 0
         for degree in range(1, ORDER + 1):
             if DIM == 1:
-                value += fields[i, coefficients + k + NCOEF * v] * _power(x, degree)
+                value += fields[i, coefficients + k + NCOEF * v] * power(x, degree)
                 k += 1
             else:
                 for b in range(degree + 1):
                     value += (fields[i, coefficients + k + NCOEF * v]
-                              * _power(x, degree - b) * _power(y, b))
+                              * power(x, degree - b) * power(y, b))
                     k += 1
         out[v] = value
 
