@@ -71,6 +71,11 @@ class Equation(Plugin):
     - ``velocity(q, w, params, out)``: ``out[:d]``, the velocity the particles move with
       (``out`` may be longer than d).
     - ``source(q, w, params, out)``: ``out (nvar,) = S(q)``; only used if ``has_source``.
+
+    Fluid equations may also declare ``fluid_layout`` (their conserved variables are
+    ``(rho, rho v_1..d)``, then ``E`` if it is ``"density-momentum-energy"``) and a
+    compiled ``pressure(q, w, params) -> p``: schemes written in those terms (standard
+    SPH) need both.
     """
 
     supported_dimensions: ClassVar[tuple[int, ...]] = (1, 2, 3)
@@ -78,6 +83,8 @@ class Equation(Plugin):
     compiled_names: ClassVar[tuple[str, ...]] = (
         "cons2prim", "prim2cons", "flux", "wave_speeds", "velocity", "source")
     source = staticmethod(no_source)
+    fluid_layout: ClassVar[str | None] = None
+    pressure: ClassVar[Any] = None
 
     def __init__(self, parameters: PluginParameters | None = None, dimension: int = 1):
         super().__init__(parameters)

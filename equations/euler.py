@@ -76,6 +76,11 @@ def wave_speeds(q, w, normal, params):
 
 
 @njit(cache=True)
+def pressure(q, w, params):
+    return w[w.shape[0] - 1]
+
+
+@njit(cache=True)
 def velocity(q, w, params, out):
     for a in range(q.shape[0] - 2):
         out[a] = w[1 + a]
@@ -94,6 +99,8 @@ class Euler(Equation):
     flux = staticmethod(flux)
     wave_speeds = staticmethod(wave_speeds)
     velocity = staticmethod(velocity)
+    pressure = staticmethod(pressure)
+    fluid_layout = "density-momentum-energy"
 
     @property
     def variables(self):

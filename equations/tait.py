@@ -67,6 +67,12 @@ def wave_speeds(q, w, normal, params):
 
 
 @njit(cache=True)
+def pressure(q, w, params):
+    """p = c0^2 (rho - rho0), eq. (49)."""
+    return params[0] * params[0] * (w[0] - params[1])
+
+
+@njit(cache=True)
 def velocity(q, w, params, out):
     for a in range(q.shape[0] - 1):
         out[a] = w[1 + a]
@@ -86,6 +92,8 @@ class Tait(Equation):
     flux = staticmethod(flux)
     wave_speeds = staticmethod(wave_speeds)
     velocity = staticmethod(velocity)
+    pressure = staticmethod(pressure)
+    fluid_layout = "density-momentum"
 
     @property
     def variables(self):

@@ -47,8 +47,9 @@ At a free edge (no ghosts) with ``p > 0`` the sums are one-sided: the edge is a 
 surface and the gas expands into vacuum, unlike V&BM's consistent form.
 
 Pressure and sound speed: ``c_i = (s_max - s_min)/2`` from the equation's wave speeds
-along any unit vector; the pressure from ``PRESSURE_LAWS`` (Euler: the last primitive
-variable; Tait: ``c0^2 (rho - rho0)``), as equations do not expose it.
+along any unit vector; the pressure from the equation's compiled ``pressure`` (Euler:
+the last primitive variable; Tait: ``c0^2 (rho - rho0)``), and its ``fluid_layout``
+says where density, momentum and energy are.
 
 Signal speed per pair, for the time step: half of Monaghan's (1997)
 ``v_sig = c_i + c_j - 3 min(0, v_ij.r_ij/|r_ij|)``, so that for a pair at rest it is the
@@ -90,22 +91,6 @@ PARALLEL_THRESHOLD = 4096
 
 # Columns of the fields array: one row per local or ghost particle.
 VOLUME, MASS, SMOOTHING, DENSITY, PRESSURE, SOUND, VELOCITY = range(7)
-
-
-@njit(cache=True)
-def euler_pressure(q, w, params):
-    return w[w.shape[0] - 1]
-
-
-@njit(cache=True)
-def tait_pressure(q, w, params):
-    c0 = params[0]
-    return c0 * c0 * (w[0] - params[1])
-
-
-#: Equation name -> (compiled ``pressure(q, w, params)``, has a total energy variable).
-#: The force pass also relies on these equations' conserved layout (rho, rho v, [E]).
-PRESSURE_LAWS = {"euler": (euler_pressure, True), "tait": (tait_pressure, False)}
 
 
 @njit(cache=True)
@@ -214,10 +199,12 @@ class StandardSPH(Scheme):
     def __init__(self, parameters=None, *, equation, kernel, riemann, reconstruction,
                  boundary, dimension):
         super().__init__(parameters)
-        if equation.name not in PRESSURE_LAWS:
-            raise ConfigError(f"scheme 'standard-sph' knows the pressure of the equations "
-                              f"{', '.join(sorted(PRESSURE_LAWS))}, not '{equation.name}'")
-        pressure, energy = PRESSURE_LAWS[equation.name]
+        if equation.pressure is None or equation.fluid_layout is None:
+            raise ConfigError(f"scheme 'standard-sph' needs a fluid equation with a pressure "
+                              f"(Equation.fluid_layout and Equation.pressure); "
+                              f"'{equation.name}' has none")
+        pressure = equation.pressure
+        energy = equation.fluid_layout == "density-momentum-energy"
         self.equation, self.kernel, self.boundary = equation, kernel, boundary
         self.dimension = dimension
         self.params = equation.params

@@ -167,10 +167,12 @@ def test_tait_uniform_state_at_rest_stays_at_rest(tmp_path, density):
     assert np.max(np.abs(state.conserved[order] - start.conserved)) < 1e-12
 
 
-def test_equations_without_a_known_pressure_are_a_config_error():
+def test_equations_without_a_pressure_are_a_config_error():
     class Burgers:
         name = "burgers"
+        pressure = None
+        fluid_layout = None
 
-    with pytest.raises(ConfigError, match="knows the pressure of the equations euler, tait"):
+    with pytest.raises(ConfigError, match="needs a fluid equation with a pressure"):
         StandardSPH(equation=Burgers(), kernel=None, riemann=None, reconstruction=None,
                     boundary=None, dimension=1)
