@@ -1,13 +1,15 @@
-"""Cost of the first-order V&BM right-hand side on EP1, per particle and evaluation.
+"""Cost of a right-hand side on EP1, per particle and evaluation.
 
-    python tests/benchmarks/bench_vila.py            # 1e4, 1e5, 1e6 particles
+    python tests/benchmarks/bench_vila.py            # V&BM at 1e4, 1e5, 1e6 particles
     python tests/benchmarks/bench_vila.py --quick    # 1e4, 1e5
+    python tests/benchmarks/bench_vila.py --quick --scheme standard-sph [--set scheme.density=continuity]
 
 Prints, for one thread and for all cores, microseconds per particle per right-hand side
-evaluation: neighbour search (ghosts, cells, half lists), reconstruction (packing the
-particle data), flux loop (pair sums and per-particle terms) and their total; then the
-cold start (empty caches: compiling every specialisation) and the warm start (a second
-process loading them from the disk cache), each up to the first evaluation.
+evaluation for each phase the scheme times (V&BM: neighbour search with ghosts and cells,
+reconstruction, i.e. packing the particle data, and the flux loop of pair sums and
+per-particle terms) and their total; then the cold start (empty caches: compiling every
+specialisation) and the warm start (a second process loading them from the disk
+cache), each up to the first evaluation.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ def spacing(count: float) -> float:
     return math.sqrt(math.pi * 1.5 ** 2 / count)
 
 
-def measure(count: float, threads: int, repeats: int) -> dict:
+def measure(count: float, threads: int, repeats: int, overrides=()) -> dict:
     import numba
     import numpy as np
 
@@ -38,7 +40,7 @@ def measure(count: float, threads: int, repeats: int) -> dict:
     numba.set_num_threads(threads)
     with tempfile.TemporaryDirectory() as output:
         simulation = Simulation.from_config({"case": {"name": "ep1", "dx": spacing(count)},
-                                             "output": {"directory": output}})
+                                             "output": {"directory": output}}, overrides)
         simulation._sort_by_cell()
         state = simulation.state
         simulation.scheme.rhs(state)
@@ -53,6 +55,7 @@ def measure(count: float, threads: int, repeats: int) -> dict:
         per_particle["particles"] = state.size
         per_particle["pairs_per_particle"] = float(np.mean(
             simulation.scheme.search._counts[:state.size]))
+        per_particle["phases"] = list(derivatives.timings)
         return per_particle
 
 
@@ -73,7 +76,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="skip 1e6 particles")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--scheme", default="vila")
+    parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     arguments = parser.parse_args()
+    overrides = [f"scheme.name={arguments.scheme}", *arguments.set]
     import numba
 
     cores = numba.config.NUMBA_NUM_THREADS
@@ -82,13 +88,13 @@ def main() -> None:
     for label in sizes:
         for threads in sorted({1, cores}):
             repeats = arguments.repeats if SIZES[label] < 5e5 else max(2, arguments.repeats // 2)
-            row = measure(SIZES[label], threads, repeats)
+            row = measure(SIZES[label], threads, repeats, overrides)
             row.update(size=label, threads=threads)
             rows.append(row)
-            print(f"N = {row['particles']:>8d} ({label})  threads {threads}  "
+            phases = "  ".join(f"{phase} {row[phase]:.3f}" for phase in row["phases"])
+            print(f"{arguments.scheme}: N = {row['particles']:>8d} ({label})  threads {threads}  "
                   f"pairs/particle {row['pairs_per_particle']:5.1f}  us/particle/evaluation: "
-                  f"search {row['search']:.3f}  reconstruction {row['reconstruction']:.3f}  "
-                  f"fluxes {row['fluxes']:.3f}  total {row['total']:.3f}", flush=True)
+                  f"{phases}  total {row['total']:.3f}", flush=True)
     by_size = {}
     for row in rows:
         by_size.setdefault(row["size"], {})[row["threads"]] = row["total"]
