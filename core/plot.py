@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConfigError
+from .state import particle_spacing
 
 AXES = "xyz"
 
@@ -80,7 +81,7 @@ def plot_snapshot(path: str | Path, field: str = "rho", cut: str | None = None,
             along, selected = 0, np.ones(len(values), bool)
         else:
             fixed, level = parse_cut(cut, dimension)
-            spacing = np.median(volumes ** (1.0 / dimension))
+            spacing = np.median(particle_spacing(volumes, dimension))
             selected = np.abs(positions[:, fixed] - level) <= 0.5 * spacing
             if dimension > 2:
                 raise ConfigError("--cut on 3D snapshots is not supported yet")

@@ -22,7 +22,7 @@ from .errors import ConfigError, UnphysicalStateError
 from .interfaces import Domain, InitialParticles, Snapshot
 from .particles import ParticleKernels
 from .registry import default_registry
-from .state import ParticleState
+from .state import ParticleState, particle_spacing
 
 # Relative slack when comparing simulated times, so that round-off in the sum of time
 # steps does not leave a vanishing last step.
@@ -183,7 +183,7 @@ class Simulation:
         cfl = self.config.integrator.cfl
         speed = derivatives.signal_speed
         moving = speed > 0.0
-        spacing = state.volumes[moving] ** (1.0 / state.dimension)
+        spacing = particle_spacing(state.volumes[moving], state.dimension)
         dt = cfl * float(np.min(spacing / speed[moving])) if np.any(moving) else math.inf
         limit = min(self.config.integrator.t_end, self.next_output_time) - state.time
         return min(dt, limit)

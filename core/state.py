@@ -65,6 +65,13 @@ class Derivatives:
     timings: dict[str, float] = field(default_factory=dict)
 
 
+def particle_spacing(volumes: np.ndarray, dimension: int) -> np.ndarray:
+    """V_i^(1/d), the length a particle's volume stands for, (N,)."""
+    if dimension == 1:
+        return volumes
+    return np.sqrt(volumes) if dimension == 2 else np.cbrt(volumes)
+
+
 @njit(cache=True, parallel=True)
 def _take_rows(a, order):
     out = np.empty((order.shape[0], a.shape[1]), dtype=a.dtype)

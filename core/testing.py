@@ -23,6 +23,20 @@ import numpy as np
 from .specialise import namespace
 
 
+def perturbed_lattice(count: int, dimension: int, rng: np.random.Generator,
+                      amplitude: float = 0.25, volume_spread: float = 0.2):
+    """Positions (count^d, d) of a Cartesian lattice on the unit box, each moved by up to
+    ``amplitude`` spacings, and volumes (count^d,) of 1/count^d scaled by factors in
+    [1 - volume_spread, 1 + volume_spread]: a disordered particle set for tests."""
+    axis = (np.arange(count) + 0.5) / count
+    grid = np.stack(np.meshgrid(*([axis] * dimension), indexing="ij"), -1).reshape(-1, dimension)
+    grid += rng.uniform(-amplitude, amplitude, grid.shape) / count
+    volumes = np.full(grid.shape[0], 1.0 / grid.shape[0])
+    if volume_spread > 0.0:
+        volumes *= rng.uniform(1.0 - volume_spread, 1.0 + volume_spread, grid.shape[0])
+    return grid, volumes
+
+
 def _close(actual, expected, rtol, what):
     actual, expected = np.asarray(actual, float), np.asarray(expected, float)
     scale = max(1.0, float(np.max(np.abs(expected))) if expected.size else 1.0)

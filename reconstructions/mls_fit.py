@@ -75,6 +75,18 @@ def sector(x, y):
     return 7 if -y > x else 8
 
 
+@njit(cache=True, inline="always")
+def reflect(vector, length, first, rows, b):
+    """Apply the Householder reflection I - 2 v v^T / |v|^2 (v = vector[first:rows],
+    |v|^2 = length) to b[first:rows] in place."""
+    dot = 0.0
+    for r in range(first, rows):
+        dot += vector[r] * b[r]
+    factor = 2.0 * dot / length
+    for r in range(first, rows):
+        b[r] -= factor * vector[r]
+
+
 @njit(cache=True)
 def least_squares(matrix, rows, rhs, columns, solution, work):
     """Solve min |A x - b| for the ``rows`` equations stored transposed, ``matrix
@@ -102,21 +114,9 @@ def least_squares(matrix, rows, rhs, columns, solution, work):
         largest = max(largest, abs(alpha))
         if length > 0.0:
             for other in range(col + 1, unknowns):
-                b = matrix[other]
-                dot = 0.0
-                for r in range(col, rows):
-                    dot += work[r] * b[r]
-                factor = 2.0 * dot / length
-                for r in range(col, rows):
-                    b[r] -= factor * work[r]
+                reflect(work, length, col, rows, matrix[other])
             for v in range(columns):
-                b = rhs[v]
-                dot = 0.0
-                for r in range(col, rows):
-                    dot += work[r] * b[r]
-                factor = 2.0 * dot / length
-                for r in range(col, rows):
-                    b[r] -= factor * work[r]
+                reflect(work, length, col, rows, rhs[v])
     for col in range(unknowns):
         if abs(matrix[col, col]) < 1e-10 * largest:
             return False

@@ -31,6 +31,7 @@ from pydantic import Field
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import PairContext, PluginParameters, Reconstruction
 from ..core.neighbours import StencilSearch
+from ..core.state import particle_spacing
 from ..core.specialise import specialise
 from . import mls_fit
 from .mls_fit import power
@@ -132,8 +133,7 @@ class MLSWENO(Reconstruction):
 
     def scale(self, volumes: np.ndarray, dimension: int) -> np.ndarray:
         """h_mls = sigma_mls V^(1/d), (M,)."""
-        root = {1: lambda v: v, 2: np.sqrt, 3: np.cbrt}[dimension]
-        return self.parameters.sigma_mls * root(volumes)
+        return self.parameters.sigma_mls * particle_spacing(volumes, dimension)
 
     def stencil_radius(self, volumes, dimension):
         return 2.0 * float(self.scale(volumes, dimension).max())

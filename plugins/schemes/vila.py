@@ -32,7 +32,7 @@ from ...core.interfaces import PairContext, PluginParameters, Scheme
 from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace, specialise
-from ...core.state import Derivatives
+from ...core.state import Derivatives, particle_spacing
 from ...core.threads import run_chunks, thread_count
 
 equation = riemann = reconstruction = None  # bound per specialisation
@@ -143,8 +143,7 @@ class Vila(Scheme):
         self._fields = np.empty((0, 0))
 
     def smoothing_length(self, volumes):
-        root = {1: lambda v: v, 2: np.sqrt, 3: np.cbrt}[self.dimension]
-        return self.parameters.sigma * root(volumes)
+        return self.parameters.sigma * particle_spacing(volumes, self.dimension)
 
     def spatial_order(self, state):
         """Particles sorted by the cells of the neighbour search (a stable sort)."""

@@ -6,15 +6,13 @@ import itertools
 import numpy as np
 import pytest
 
+from sphfv.core.testing import perturbed_lattice
 from sphfv.reconstructions.mls_weno import MLSWENO
 
 
 def lattice(count, dimension, rng, amplitude=0.3):
-    """A Cartesian lattice on the unit box, each particle moved by up to amplitude dx."""
-    axis = (np.arange(count) + 0.5) / count
-    grid = np.stack(np.meshgrid(*([axis] * dimension), indexing="ij"), -1).reshape(-1, dimension)
-    grid += rng.uniform(-amplitude, amplitude, grid.shape) / count
-    return grid, np.full(grid.shape[0], 1.0 / grid.shape[0])
+    """A lattice on the unit box, each particle moved by up to amplitude dx, equal volumes."""
+    return perturbed_lattice(count, dimension, rng, amplitude, volume_spread=0.0)
 
 
 def exponents(order, dimension):

@@ -5,19 +5,12 @@ import numpy as np
 import pytest
 
 from sphfv import Simulation
+from sphfv.core.testing import perturbed_lattice
 from sphfv.core.errors import ConfigError
 from sphfv.plugins.reference.exact_riemann import sample
 from sphfv.plugins.schemes.standard_sph import StandardSPH
 
 SOD_LEFT, SOD_RIGHT = (1.0, 0.0, 1.0), (0.125, 0.0, 0.1)
-
-
-def perturbed_lattice(count, dimension, rng, amplitude=0.25):
-    axis = (np.arange(count) + 0.5) / count
-    grid = np.stack(np.meshgrid(*([axis] * dimension), indexing="ij"), -1).reshape(-1, dimension)
-    grid += rng.uniform(-amplitude, amplitude, grid.shape) / count
-    volumes = np.full(grid.shape[0], 1.0 / grid.shape[0]) * rng.uniform(0.8, 1.2, grid.shape[0])
-    return grid, volumes
 
 
 def periodic_config(tmp_path, dimension, upper=1.0, **scheme):

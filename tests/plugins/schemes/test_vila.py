@@ -9,14 +9,7 @@ import numpy as np
 import pytest
 
 from sphfv import Simulation
-
-
-def perturbed_lattice(count, dimension, rng, amplitude=0.25):
-    axis = (np.arange(count) + 0.5) / count
-    grid = np.stack(np.meshgrid(*([axis] * dimension), indexing="ij"), -1).reshape(-1, dimension)
-    grid += rng.uniform(-amplitude, amplitude, grid.shape) / count
-    volumes = np.full(grid.shape[0], 1.0 / grid.shape[0]) * rng.uniform(0.8, 1.2, grid.shape[0])
-    return grid, volumes
+from sphfv.core.testing import perturbed_lattice
 
 
 def config(tmp_path, form, periodic, dimension, integrator="rk3", steps=8):
