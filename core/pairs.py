@@ -18,19 +18,25 @@ which writes what the pair adds to particle i's and to particle j's accumulators
 (``out_i``, ``out_j``, length NACC). ``fields (M, F)`` holds the scheme's per-particle
 data, one row per particle (a pair reads all of j's data from one row);
 ``settings`` is a tuple of scalars. The scratch vectors (``q_*`` and ``flux`` of
-length NVAR, ``w_*`` NPRIM, ``scratch_*`` max(NVAR, NPRIM, DIM), ``vector`` DIM) are
-allocated once per chunk and passed one by one: a tuple of arrays unpacked in every
-pair costs a reference-count update per array that numba cannot prune (measured
-5.3 against 0.8 microseconds per particle).
+length NVAR, ``w_*`` NPRIM, ``scratch_*`` NSCRATCH = max(NVAR, NPRIM, DIM), ``vector``
+DIM) are on the stack (``sphfv.core.scratch``), allocated once per chunk and passed one
+by one: a tuple of arrays unpacked in every pair costs a reference-count update per
+array that numba cannot prune (measured 5.3 against 0.8 microseconds per particle).
 
 Sums are collected per chunk of particles and added in chunk order, so results do not
-depend on thread scheduling.
+depend on thread scheduling. ``pair_sums`` and ``particle_terms`` run the chunks on
+numba's threads (``prange`` over chunks): the neighbour search and the reconstruction
+use the same threads, where a separate pool of Python threads competed with numba's
+spinning workers (measured at 1e4 particles, 2 threads: search and pair loop 0.61
+against 0.49 microseconds per particle).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from sphfv.core.scratch import scratch_vector
 
 # Floating-point contraction (FMA), reciprocals and signless zeros, nothing that
 # assumes finite values: NaN still reaches the admissibility check (measured: the pair
@@ -43,9 +49,17 @@ DIM = 0
 NVAR = 0
 NPRIM = 0
 NACC = 0
+NSCRATCH = 0
 
 
-@njit(cache=True, nogil=True, error_model="numpy", fastmath=FASTMATH)
+def constants(equation, dimension: int, nacc: int) -> dict:
+    """The constants a specialisation of this template binds for ``equation`` in
+    ``dimension`` dimensions with ``nacc`` sums per particle."""
+    return {"DIM": dimension, "NVAR": equation.nvar, "NPRIM": equation.nprim, "NACC": nacc,
+            "NSCRATCH": max(equation.nvar, equation.nprim, dimension)}
+
+
+@njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, counts, kappa,
                fields, settings, params, partial, partial_speed):
     """Chunk c of the pair sums: pairs owned by particles c*N/chunks .. (c+1)*N/chunks.
@@ -55,19 +69,18 @@ def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, coun
     """
     first = c * n_local // chunks
     last = (c + 1) * n_local // chunks
-    nscratch = max(NVAR, NPRIM, DIM)
-    q_minus = np.empty(NVAR)
-    q_plus = np.empty(NVAR)
-    w_minus = np.empty(NPRIM)
-    w_plus = np.empty(NPRIM)
-    scratch_minus = np.empty(nscratch)
-    scratch_plus = np.empty(nscratch)
-    flux = np.empty(NVAR)
-    vector = np.empty(DIM)
-    normal = np.empty(DIM)
-    out_i = np.empty(NACC)
-    out_j = np.empty(NACC)
-    sum_i = np.empty(NACC)
+    q_minus = scratch_vector(NVAR)
+    q_plus = scratch_vector(NVAR)
+    w_minus = scratch_vector(NPRIM)
+    w_plus = scratch_vector(NPRIM)
+    scratch_minus = scratch_vector(NSCRATCH)
+    scratch_plus = scratch_vector(NSCRATCH)
+    flux = scratch_vector(NVAR)
+    vector = scratch_vector(DIM)
+    normal = scratch_vector(DIM)
+    out_i = scratch_vector(NACC)
+    out_j = scratch_vector(NACC)
+    sum_i = scratch_vector(NACC)
     for i in range(n_local):
         for k in range(NACC):
             partial[c, i, k] = 0.0
@@ -110,7 +123,7 @@ def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, coun
         partial_speed[c, i] = speed_i
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def particle_chunk(c, chunks, n_local, conserved, fields, settings, params, partial,
                    partial_speed, speed, dpositions, dvolumes, dextensive):
     """The per-particle part of the right-hand side: sum the chunks' partial sums (in
@@ -118,13 +131,13 @@ def particle_chunk(c, chunks, n_local, conserved, fields, settings, params, part
     ``interaction.particle(conserved, fields, settings, params, i, accumulated, q, w,
     scratch, flux, source, vector, dpositions, dvolumes, dextensive)`` with
     ``accumulated (NACC,)`` particle i's pair sums."""
-    accumulated = np.empty(NACC)
-    q = np.empty(NVAR)
-    w = np.empty(NPRIM)
-    scratch = np.empty(max(NVAR, NPRIM, DIM))
-    flux = np.empty(NVAR)
-    source = np.empty(NVAR)
-    vector = np.empty(DIM)
+    accumulated = scratch_vector(NACC)
+    q = scratch_vector(NVAR)
+    w = scratch_vector(NPRIM)
+    scratch = scratch_vector(NSCRATCH)
+    flux = scratch_vector(NVAR)
+    source = scratch_vector(NVAR)
+    vector = scratch_vector(DIM)
     for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
         fastest = 0.0
         for k in range(NACC):
@@ -136,3 +149,21 @@ def particle_chunk(c, chunks, n_local, conserved, fields, settings, params, part
         speed[i] = fastest
         interaction.particle(conserved, fields, settings, params, i, accumulated, q, w,
                              scratch, flux, source, vector, dpositions, dvolumes, dextensive)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def pair_sums(chunks, positions, smoothing_length, n_local, neighbours, counts, kappa,
+              fields, settings, params, partial, partial_speed):
+    """``pair_chunk`` for every chunk, on numba's threads."""
+    for c in prange(chunks):
+        pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, counts,
+                   kappa, fields, settings, params, partial, partial_speed)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def particle_terms(chunks, n_local, conserved, fields, settings, params, partial,
+                   partial_speed, speed, dpositions, dvolumes, dextensive):
+    """``particle_chunk`` for every chunk, on numba's threads."""
+    for c in prange(chunks):
+        particle_chunk(c, chunks, n_local, conserved, fields, settings, params, partial,
+                       partial_speed, speed, dpositions, dvolumes, dextensive)

@@ -75,7 +75,7 @@ from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace, specialise
 from ...core.state import Derivatives, particle_spacing
-from ...core.threads import run_chunks, thread_count
+from ...core.threads import thread_count
 
 equation = kernel = eos = None  # bound per specialisation
 SUMMATION = False  # bound per specialisation: density by summation (else continuity)
@@ -219,7 +219,6 @@ class StandardSPH(Scheme):
                          SUMMATION=self.summation, ENERGY=energy, DIM=dimension,
                          KAPPA=self.kappa)
         self.nacc = dimension + (2 if energy else 1)
-        sizes = {"DIM": dimension, "NVAR": equation.nvar, "NPRIM": equation.nprim}
         # The interactions of both passes come from this file, which is all the
         # specialisation's hash sees of them: the key tells the passes apart.
         self.density_loops = specialise(
@@ -227,13 +226,13 @@ class StandardSPH(Scheme):
                                                              "particle": density_particle},
                                              **bound),
                     "kernel": kernel_ns},
-            {**sizes, "NACC": 1}, key=(equation.specialisation_key(), "standard-sph density"))
+            pairs.constants(equation, dimension, 1), key=(equation.specialisation_key(), "standard-sph density"))
         self.force_loops = specialise(
             pairs, {"interaction": namespace("interaction", {"pair": force_pair,
                                                              "particle": force_particle},
                                              **bound),
                     "kernel": kernel_ns},
-            {**sizes, "NACC": self.nacc}, key=(equation.specialisation_key(), "standard-sph force"))
+            pairs.constants(equation, dimension, self.nacc), key=(equation.specialisation_key(), "standard-sph force"))
         self._buffers_key = None
 
     def smoothing_length(self, volumes):
@@ -275,14 +274,13 @@ class StandardSPH(Scheme):
         pair_arguments = (ext.positions, h, n, neighbours, counts, self.kappa, fields,
                           self.settings, self.params)
         if self.summation:
-            run_chunks(self.density_loops.pair_chunk, chunks, *pair_arguments, density,
-                       partial_speed)
+            self.density_loops.pair_sums(chunks, *pair_arguments, density, partial_speed)
         # With the continuity form ``density`` has no chunks: the per-particle pass
         # alone fills the fields from the state. Its derivative outputs are scratch.
-        run_chunks(self.density_loops.particle_chunk, chunks, n, state.conserved, fields,
-                   self.settings, self.params, density, partial_speed[:density.shape[0]],
-                   np.empty(n), np.empty((n, self.dimension)), np.empty(n),
-                   np.empty((n, self.equation.nvar)))
+        self.density_loops.particle_terms(
+            chunks, n, state.conserved, fields, self.settings, self.params, density,
+            partial_speed[:density.shape[0]], np.empty(n), np.empty((n, self.dimension)),
+            np.empty(n), np.empty((n, self.equation.nvar)))
         if m > n:
             fields[n:] = fields[ext.source[n:]]
         return chunks, pair_arguments, partial, partial_speed, fields, searched
@@ -306,11 +304,10 @@ class StandardSPH(Scheme):
         dpositions = np.empty((n, self.dimension))
         dvolumes = np.empty(n)
         dextensive = np.empty((n, self.equation.nvar))
-        run_chunks(self.force_loops.pair_chunk, chunks, *pair_arguments, partial,
-                   partial_speed)
-        run_chunks(self.force_loops.particle_chunk, chunks, n, state.conserved, fields,
-                   self.settings, self.params, partial, partial_speed, speed, dpositions,
-                   dvolumes, dextensive)
+        self.force_loops.pair_sums(chunks, *pair_arguments, partial, partial_speed)
+        self.force_loops.particle_terms(chunks, n, state.conserved, fields, self.settings,
+                                        self.params, partial, partial_speed, speed,
+                                        dpositions, dvolumes, dextensive)
         done = clock()
         return Derivatives(dpositions, dvolumes, dextensive, speed,
                            {"search": searched - start, "density": prepared - searched,

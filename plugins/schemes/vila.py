@@ -33,7 +33,7 @@ from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace, specialise
 from ...core.state import Derivatives, particle_spacing
-from ...core.threads import run_chunks, thread_count
+from ...core.threads import thread_count
 
 equation = riemann = reconstruction = None  # bound per specialisation
 HAS_SOURCE = False  # bound per specialisation: the equation has a source term
@@ -180,8 +180,7 @@ class Vila(Scheme):
         """The pair loop template specialised for ``interaction`` with ``nacc`` sums."""
         return specialise(pairs, {"interaction": interaction,
                                   "kernel": namespace("kernel", self.kernel.compiled_functions())},
-                          {"DIM": self.dimension, "NACC": nacc, "NVAR": self.equation.nvar,
-                           "NPRIM": self.equation.nprim},
+                          pairs.constants(self.equation, self.dimension, nacc),
                           key=self.equation.specialisation_key())
 
     def _extend(self, state, h_local, margin: float):
@@ -282,14 +281,14 @@ class Vila(Scheme):
         reconstructed = clock()
         settings = ()
         loops = self.loops
-        run_chunks(loops.pair_chunk, chunks, ext.positions, h, n, neighbours, counts,
-                   self.kappa, fields, settings, self.params, partial, partial_speed)
+        loops.pair_sums(chunks, ext.positions, h, n, neighbours, counts, self.kappa, fields,
+                        settings, self.params, partial, partial_speed)
         speed = np.empty(n)
         dpositions = np.empty((n, self.dimension))
         dvolumes = np.empty(n)
         dextensive = np.empty((n, self.equation.nvar))
-        run_chunks(loops.particle_chunk, chunks, n, state.conserved, fields, settings,
-                   self.params, partial, partial_speed, speed, dpositions, dvolumes, dextensive)
+        loops.particle_terms(chunks, n, state.conserved, fields, settings, self.params,
+                             partial, partial_speed, speed, dpositions, dvolumes, dextensive)
         done = clock()
         return Derivatives(dpositions, dvolumes, dextensive, speed,
                            {"search": searched - start, "reconstruction": reconstructed - searched,
