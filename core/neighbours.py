@@ -8,6 +8,12 @@ Pairs are kept once (half lists): particle i's list holds local j with
 (later entries only) and the cells with a larger linear index among its 3^d - 1
 neighbours, and every ghost within reach (ghosts never own a list). Each unordered
 local pair therefore appears in exactly one list.
+
+The cells x-1, x, x+1 of a row have consecutive keys, so with the particles copied in
+cell order the candidates of a row are one contiguous range: a search scans 3^(d-1)
+ranges (a half search 1 + (3^(d-1) - 1)/2) rather than 3^d cells, with the positions one
+array per axis (measured, EP1, 1e5 particles, one thread: 0.235 against 0.185
+microseconds per particle).
 """
 
 from __future__ import annotations
@@ -17,7 +23,12 @@ import itertools
 import numpy as np
 from numba import njit, prange
 
+from sphfv.core.threads import thread_count
+
 DIM = 0
+# Below this many local particles one thread searches: handing work to a second thread
+# costs more than the work.
+PARALLEL_THRESHOLD = 4096
 
 
 @njit(cache=True)
@@ -66,130 +77,177 @@ def counting_sort(keys, ncell):
     return start, order
 
 
-@njit(cache=True, inline="always")
-def _neighbour_cell(x, y, z, offset, ncells):
-    """Linear index of the cell at ``offset (3,)`` from cell (x, y, z), or -1 outside the
-    grid (``ncells`` is padded to 3 axes with ones)."""
-    x += offset[0]
-    y += offset[1]
-    z += offset[2]
-    if x < 0 or x >= ncells[0] or y < 0 or y >= ncells[1] or z < 0 or z >= ncells[2]:
-        return -1
-    return x + ncells[0] * (y + ncells[1] * z)
+@njit(cache=True)
+def sorted_positions(positions, order):
+    """Positions (DIM, M) in the order ``order``: the candidates of a row of cells are
+    then contiguous in memory, one array per axis. (On one thread: the copy costs 1%
+    of the search, less than a parallel region takes to compile.)"""
+    out = np.empty((DIM, order.shape[0]))
+    for t in range(order.shape[0]):
+        for a in range(DIM):
+            out[a, t] = positions[order[t], a]
+    return out
+
+
+@njit(cache=True)
+def _cell_sorted(positions, smoothing_length, scale, local_order, ghost_order):
+    """The particle index of each position in cell order (locals, then ghosts), the
+    positions (DIM, M) and ``scale * smoothing_length`` (M,) in that order."""
+    n_local = local_order.shape[0]
+    sorted_index = np.empty(positions.shape[0], np.int64)
+    reach = np.empty(positions.shape[0])
+    # Loops, not array expressions: those take seconds to compile.
+    for t in range(positions.shape[0]):
+        sorted_index[t] = local_order[t] if t < n_local else n_local + ghost_order[t - n_local]
+        reach[t] = scale * smoothing_length[sorted_index[t]]
+    return sorted_index, sorted_positions(positions, sorted_index), reach
 
 
 @njit(cache=True, inline="always")
-def _distance2(positions, j, xi, yi, zi):
-    d = positions[j, 0] - xi
+def _row(key, x, y, z, row, ncells):
+    """First and one-past-last cell of the row at offset ``row (2,)`` (along the second
+    and third axes) from cell (x, y, z), cells x-1 .. x+1 clamped to the grid; an empty
+    range outside the grid. The cells of a row are consecutive keys, so their particles
+    are one contiguous range of a cell-sorted array."""
+    yy = y + row[0]
+    zz = z + row[1]
+    if yy < 0 or yy >= ncells[1] or zz < 0 or zz >= ncells[2]:
+        return 0, 0
+    base = key + ncells[0] * (row[0] + ncells[1] * row[1])
+    return base + max(x - 1, 0) - x, base + min(x + 1, ncells[0] - 1) - x + 1
+
+
+@njit(cache=True, inline="always")
+def _distance2(sorted_positions, t, xi, yi, zi):
+    d = sorted_positions[0, t] - xi
     r2 = d * d
     if DIM > 1:
-        d = positions[j, 1] - yi
+        d = sorted_positions[1, t] - yi
         r2 += d * d
     if DIM > 2:
-        d = positions[j, 2] - zi
+        d = sorted_positions[2, t] - zi
         r2 += d * d
     return r2
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def half_pairs(positions, smoothing_length, n_local, support, ncells, keys,
-               local_start, local_order, ghost_start, ghost_order, forward, full,
-               neighbours, counts):
-    """Fill ``neighbours (n_local, cap + 1)`` and ``counts (n_local,)``.
-
-    The local particles are scanned in cell order, from copies of their positions and
-    smoothing lengths sorted by cell, so that the candidates of a cell are contiguous
-    in memory. A count larger than ``cap`` means the row overflowed; the caller
-    enlarges ``cap`` and searches again.
-    """
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def half_pairs_chunk(c, chunks, sorted_positions, sorted_reach, sorted_index, n_local, ncells,
+                     keys, local_start, ghost_start, forward, rows, neighbours, counts):
+    """Chunk c of the local particles in cell order (see ``half_pairs``)."""
     # The last column is a scratch slot: candidates are written unconditionally at
     # min(k, cap), so a miss after a full row never overwrites an entry.
     cap = neighbours.shape[1] - 1
-    sorted_positions = np.empty((n_local, DIM))
-    sorted_h = np.empty(n_local)
-    for t in prange(n_local):
-        for a in range(DIM):
-            sorted_positions[t, a] = positions[local_order[t], a]
-        sorted_h[t] = smoothing_length[local_order[t]]
-    half_reach = 0.5 * support
-    for s in prange(n_local):
-        i = local_order[s]
-        x = keys[i] % ncells[0]
-        y = (keys[i] // ncells[0]) % ncells[1]
-        z = keys[i] // (ncells[0] * ncells[1])
-        hi = sorted_h[s]
-        xi = sorted_positions[s, 0]
-        yi = sorted_positions[s, 1] if DIM > 1 else 0.0
-        zi = sorted_positions[s, 2] if DIM > 2 else 0.0
+    has_ghosts = sorted_index.shape[0] > n_local
+    for s in range(c * n_local // chunks, (c + 1) * n_local // chunks):
+        i = sorted_index[s]
+        key = keys[i]
+        x = key % ncells[0]
+        y = (key // ncells[0]) % ncells[1]
+        z = key // (ncells[0] * ncells[1])
+        reach_i = sorted_reach[s]
+        xi = sorted_positions[0, s]
+        yi = sorted_positions[1, s] if DIM > 1 else 0.0
+        zi = sorted_positions[2, s] if DIM > 2 else 0.0
         k = 0
         for o in range(forward.shape[0]):
-            cell = _neighbour_cell(x, y, z, forward[o], ncells)
-            if cell < 0:
-                continue
-            first = local_start[cell]
-            if o == 0:
-                first = s + 1
-            for t in range(first, local_start[cell + 1]):
+            first, last = _row(key, x, y, z, forward[o], ncells)
+            # The own row (o = 0, always in the grid) starts after i itself: later
+            # entries of i's cell, then the cell at +x.
+            for t in range(s + 1 if o == 0 else local_start[first], local_start[last]):
                 r2 = _distance2(sorted_positions, t, xi, yi, zi)
-                reach = half_reach * (hi + sorted_h[t])
+                reach = reach_i + sorted_reach[t]
                 # Write unconditionally and advance only on a hit: no branch to
                 # mispredict on the one candidate in three that is a neighbour.
-                neighbours[i, min(k, cap)] = local_order[t]
+                neighbours[i, min(k, cap)] = sorted_index[t]
                 k += (r2 < reach * reach) & (r2 > 0.0)
-        if ghost_order.shape[0] > 0:
-            for o in range(full.shape[0]):
-                cell = _neighbour_cell(x, y, z, full[o], ncells)
-                if cell < 0:
-                    continue
-                for t in range(ghost_start[cell], ghost_start[cell + 1]):
-                    j = n_local + ghost_order[t]
-                    r2 = _distance2(positions, j, xi, yi, zi)
-                    reach = half_reach * (hi + smoothing_length[j])
-                    neighbours[i, min(k, cap)] = j
+        if has_ghosts:
+            for o in range(rows.shape[0]):
+                first, last = _row(key, x, y, z, rows[o], ncells)
+                for t in range(n_local + ghost_start[first], n_local + ghost_start[last]):
+                    r2 = _distance2(sorted_positions, t, xi, yi, zi)
+                    reach = reach_i + sorted_reach[t]
+                    neighbours[i, min(k, cap)] = sorted_index[t]
                     k += (r2 < reach * reach) & (r2 > 0.0)
         counts[i] = k
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def full_lists(positions, radius, n_local, ncells, keys, start, order, full, neighbours,
-               counts):
-    """For each local particle i, every other particle j (local or ghost) with
-    ``|r_j - r_i| <= radius[i]``, in ``neighbours (n_local, cap + 1)`` (the last column is
-    scratch) and ``counts``; a count above ``cap`` means the row overflowed."""
+def half_pairs(chunks, positions, smoothing_length, n_local, support, ncells, keys,
+               local_start, local_order, ghost_start, ghost_order, forward, rows,
+               neighbours, counts):
+    """Fill ``neighbours (n_local, cap + 1)`` and ``counts (n_local,)``, in ``chunks``
+    chunks of particles on numba's threads.
+
+    The local particles, then the ghosts, are copied in cell order, so that the
+    candidates of a row of cells are one contiguous range (``forward`` and ``rows``:
+    ``row_offsets``). A count larger than ``cap`` means the row overflowed; the caller
+    enlarges ``cap`` and searches again.
+    """
+    sorted_index, ordered, sorted_reach = _cell_sorted(positions, smoothing_length,
+                                                       0.5 * support, local_order, ghost_order)
+    for c in prange(chunks):
+        # An int64 index: see sphfv.core.pairs.pair_sums.
+        half_pairs_chunk(np.int64(c), chunks, ordered, sorted_reach, sorted_index, n_local,
+                         ncells, keys, local_start, ghost_start, forward, rows, neighbours,
+                         counts)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
+def full_lists_chunk(c, chunks, positions, ordered, order, radius, n_local, ncells, keys,
+                     start, rows, neighbours, counts):
+    """Chunk c of the local particles (see ``full_lists``)."""
     cap = neighbours.shape[1] - 1
-    for i in prange(n_local):
-        x = keys[i] % ncells[0]
-        y = (keys[i] // ncells[0]) % ncells[1]
-        z = keys[i] // (ncells[0] * ncells[1])
+    for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
+        key = keys[i]
+        x = key % ncells[0]
+        y = (key // ncells[0]) % ncells[1]
+        z = key // (ncells[0] * ncells[1])
         xi = positions[i, 0]
         yi = positions[i, 1] if DIM > 1 else 0.0
         zi = positions[i, 2] if DIM > 2 else 0.0
         reach2 = radius[i] * radius[i]
         k = 0
-        for o in range(full.shape[0]):
-            cell = _neighbour_cell(x, y, z, full[o], ncells)
-            if cell < 0:
-                continue
-            for t in range(start[cell], start[cell + 1]):
+        for o in range(rows.shape[0]):
+            first, last = _row(key, x, y, z, rows[o], ncells)
+            for t in range(start[first], start[last]):
                 j = order[t]
-                r2 = _distance2(positions, j, xi, yi, zi)
+                r2 = _distance2(ordered, t, xi, yi, zi)
                 neighbours[i, min(k, cap)] = j
                 k += (r2 <= reach2) & (j != i)
         counts[i] = k
 
 
-def cell_offsets(dimension: int) -> tuple[np.ndarray, np.ndarray]:
-    """The zero offset then the forward half of the 3^d - 1 neighbour offsets, and all
-    3^d offsets; each (n, 3) int64, padded with zeros beyond d. Forward means a larger
-    linear cell index, with the first axis varying fastest."""
-    everything = [tuple(reversed(o)) for o in itertools.product((-1, 0, 1), repeat=dimension)]
+@njit(cache=True, parallel=True, error_model="numpy")
+def full_lists(chunks, positions, radius, n_local, ncells, keys, start, order, rows,
+               neighbours, counts):
+    """For each local particle i, every other particle j (local or ghost) with
+    ``|r_j - r_i| <= radius[i]``, in ``neighbours (n_local, cap + 1)`` (the last column is
+    scratch) and ``counts``, in ``chunks`` chunks; a count above ``cap`` means the row
+    overflowed."""
+    ordered = sorted_positions(positions, order)
+    for c in prange(chunks):
+        # An int64 index: see sphfv.core.pairs.pair_sums.
+        full_lists_chunk(np.int64(c), chunks, positions, ordered, order, radius, n_local,
+                         ncells, keys, start, rows, neighbours, counts)
+
+
+def row_offsets(dimension: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of 3 cells (x-1 .. x+1) around a cell, as offsets along the second and third
+    axes, each (n, 2) int64: the own row then the rows with a larger linear index (a half
+    search takes the own row from the particle's successor on), and all 3^(d-1) rows."""
+    everything = [tuple(reversed(o)) for o in itertools.product((-1, 0, 1),
+                                                                repeat=dimension - 1)]
     def linear(offset):
         return sum(c * 3 ** a for a, c in enumerate(offset))
-    forward = [o for o in everything if linear(o) > 0]
-    zero = (0,) * dimension
     pad = (0,) * (3 - dimension)
-    return (np.array([o + pad for o in [zero] + forward], dtype=np.int64),
-            np.array([o + pad for o in everything], dtype=np.int64))
+    zero = (0,) * (dimension - 1)
+    forward = [zero] + [o for o in everything if linear(o) > 0]
+    return (np.array([o + pad for o in forward], dtype=np.int64).reshape(-1, 2),
+            np.array([o + pad for o in everything], dtype=np.int64).reshape(-1, 2))
+
+
+def _chunks(n_local: int) -> int:
+    return thread_count() if n_local >= PARALLEL_THRESHOLD else 1
 
 
 class _CellSearch:
@@ -204,7 +262,7 @@ class _CellSearch:
 
         self.dimension = dimension
         self.compiled = specialise(template, {}, {"DIM": dimension})
-        self.forward, self.full = cell_offsets(dimension)
+        self.forward, self.rows = row_offsets(dimension)
         self.capacity = self.initial_capacity
         self._neighbours = np.empty((0, self.capacity + 1), np.int32)
         self._counts = np.empty(0, np.int32)
@@ -265,9 +323,9 @@ class PairSearch(_CellSearch):
         local_start, local_order = c.counting_sort(keys[:n_local], ncell)
         ghost_start, ghost_order = c.counting_sort(keys[n_local:], ncell)
         return self._fill(n_local, lambda neighbours, counts: c.half_pairs(
-            positions, smoothing_length, n_local, support, ncells, keys, local_start,
-            local_order, ghost_start, ghost_order, self.forward, self.full, neighbours,
-            counts))
+            _chunks(n_local), positions, smoothing_length, n_local, support, ncells, keys,
+            local_start, local_order, ghost_start, ghost_order, self.forward, self.rows,
+            neighbours, counts))
 
 
 class StencilSearch(_CellSearch):
@@ -283,8 +341,8 @@ class StencilSearch(_CellSearch):
         keys, ncell, ncells = self._keys(positions, float(radius.max()))
         start, order = c.counting_sort(keys, ncell)
         return self._fill(n_local, lambda neighbours, counts: c.full_lists(
-            positions, radius, n_local, ncells, keys, start, order, self.full, neighbours,
-            counts))
+            _chunks(n_local), positions, radius, n_local, ncells, keys, start, order,
+            self.rows, neighbours, counts))
 
 
 def brute_force_pairs(positions: np.ndarray, smoothing_length: np.ndarray, n_local: int,

@@ -156,8 +156,11 @@ def pair_sums(chunks, positions, smoothing_length, n_local, neighbours, counts, 
               fields, settings, params, partial, partial_speed):
     """``pair_chunk`` for every chunk, on numba's threads."""
     for c in prange(chunks):
-        pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, counts,
-                   kappa, fields, settings, params, partial, partial_speed)
+        # An int64 index as outside the parallel region: numba types the index of
+        # the region's own copy unsigned, which would compile the chunk twice
+        # (measured: 1.7 s more per specialisation).
+        pair_chunk(np.int64(c), chunks, positions, smoothing_length, n_local, neighbours,
+                   counts, kappa, fields, settings, params, partial, partial_speed)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -165,5 +168,6 @@ def particle_terms(chunks, n_local, conserved, fields, settings, params, partial
                    partial_speed, speed, dpositions, dvolumes, dextensive):
     """``particle_chunk`` for every chunk, on numba's threads."""
     for c in prange(chunks):
-        particle_chunk(c, chunks, n_local, conserved, fields, settings, params, partial,
-                       partial_speed, speed, dpositions, dvolumes, dextensive)
+        # An int64 index: see pair_sums.
+        particle_chunk(np.int64(c), chunks, n_local, conserved, fields, settings, params,
+                       partial, partial_speed, speed, dpositions, dvolumes, dextensive)

@@ -211,11 +211,11 @@ class Vila(Scheme):
         partial = np.empty((1, n, 1))
         partial_speed = np.empty((1, n))
         loops = self._divergence_loops
-        loops.pair_chunk(0, 1, ext.positions, h, n, neighbours, counts, self.kappa, fields,
+        loops.pair_sums(1, ext.positions, h, n, neighbours, counts, self.kappa, fields,
                          (), self.params, partial, partial_speed)
         divergence = np.empty(n)
         unused = np.empty((n, self.dimension)), np.empty((n, self.equation.nvar))
-        loops.particle_chunk(0, 1, n, state.conserved, fields, (), self.params, partial,
+        loops.particle_terms(1, n, state.conserved, fields, (), self.params, partial,
                              partial_speed, np.empty(n), unused[0], divergence, unused[1])
         return divergence
 

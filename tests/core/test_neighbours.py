@@ -3,11 +3,15 @@
 import numpy as np
 import pytest
 
+from sphfv.core import neighbours as neighbour_search
 from sphfv.core.neighbours import PairSearch, brute_force_pairs
 
 
+@pytest.mark.parametrize("chunked", [False, True])
 @pytest.mark.parametrize("dimension", [1, 2, 3])
-def test_half_lists_hold_every_pair_within_reach_exactly_once(dimension):
+def test_half_lists_hold_every_pair_within_reach_exactly_once(dimension, chunked, monkeypatch):
+    if chunked:  # the particles split between threads, as in a large run
+        monkeypatch.setattr(neighbour_search, "PARALLEL_THRESHOLD", 0)
     rng = np.random.default_rng(dimension)
     n_local, n_ghost = 400, 60
     positions = rng.random((n_local + n_ghost, dimension))
@@ -31,9 +35,12 @@ def test_capacity_grows_when_a_list_overflows():
 
 
 @pytest.mark.parametrize("dimension", [1, 2])
-def test_stencil_lists_hold_every_particle_within_each_radius(dimension):
+@pytest.mark.parametrize("chunked", [False, True])
+def test_stencil_lists_hold_every_particle_within_each_radius(dimension, chunked, monkeypatch):
     from sphfv.core.neighbours import StencilSearch
 
+    if chunked:
+        monkeypatch.setattr(neighbour_search, "PARALLEL_THRESHOLD", 0)
     rng = np.random.default_rng(3)
     n_local, n_ghost = 300, 50
     positions = rng.random((n_local + n_ghost, dimension))
