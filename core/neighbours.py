@@ -5,15 +5,16 @@ specialisation so the loops over coordinates unroll. ``PairSearch`` is the Pytho
 
 Pairs are kept once (half lists): particle i's list holds local j with
 ``|r_i - r_j| < support * h_ij``, ``h_ij = (h_i + h_j)/2``, found from i's own cell
-(later entries only) and the cells with a larger linear index among its 3^d - 1
-neighbours, and every ghost within reach (ghosts never own a list). Each unordered
+(later entries only) and the cells within reach with a larger linear index, and every
+ghost within reach (ghosts never own a list). Each unordered
 local pair therefore appears in exactly one list.
 
-The cells x-1, x, x+1 of a row have consecutive keys, so with the particles copied in
-cell order the candidates of a row are one contiguous range: a search scans 3^(d-1)
-ranges (a half search 1 + (3^(d-1) - 1)/2) rather than 3^d cells, with the positions one
-array per axis (measured, EP1, 1e5 particles, one thread: 0.235 against 0.185
-microseconds per particle).
+The cells x-SPAN .. x+SPAN of a row have consecutive keys, so with the particles copied
+in cell order the candidates of a row are one contiguous range: a search scans
+(2 SPAN + 1)^(d-1) ranges (a half search 1 + ((2 SPAN + 1)^(d-1) - 1)/2) rather than
+single cells, with the positions one array per axis (measured with SPAN = 1, EP1, 1e5
+particles, one thread: 0.235 microseconds per particle for the 3^d cells one by one,
+0.185 by rows).
 """
 
 from __future__ import annotations
@@ -26,6 +27,11 @@ from numba import njit, prange
 from sphfv.core.threads import thread_count
 
 DIM = 0
+# Cells are 1/SPAN of the reach, so a particle's candidates lie in the rows of 2 SPAN + 1
+# cells within SPAN rows of its own: with SPAN = 2 a half search in 2D tests about 50
+# candidates per particle instead of 72 (measured, EP1, 1e5 particles, one thread: 0.155
+# against 0.203 microseconds per particle; 0.164 with SPAN = 3).
+SPAN = 2
 # Below this many local particles one thread searches: handing work to a second thread
 # costs more than the work.
 PARALLEL_THRESHOLD = 4096
@@ -106,15 +112,15 @@ def _cell_sorted(positions, smoothing_length, scale, local_order, ghost_order):
 @njit(cache=True, inline="always")
 def _row(key, x, y, z, row, ncells):
     """First and one-past-last cell of the row at offset ``row (2,)`` (along the second
-    and third axes) from cell (x, y, z), cells x-1 .. x+1 clamped to the grid; an empty
-    range outside the grid. The cells of a row are consecutive keys, so their particles
+    and third axes) from cell (x, y, z), cells x-SPAN .. x+SPAN clamped to the grid; an
+    empty range outside the grid. The cells of a row are consecutive keys, so their particles
     are one contiguous range of a cell-sorted array."""
     yy = y + row[0]
     zz = z + row[1]
     if yy < 0 or yy >= ncells[1] or zz < 0 or zz >= ncells[2]:
         return 0, 0
     base = key + ncells[0] * (row[0] + ncells[1] * row[1])
-    return base + max(x - 1, 0) - x, base + min(x + 1, ncells[0] - 1) - x + 1
+    return base + max(x - SPAN, 0) - x, base + min(x + SPAN, ncells[0] - 1) - x + 1
 
 
 @njit(cache=True, inline="always")
@@ -232,13 +238,14 @@ def full_lists(chunks, positions, radius, n_local, ncells, keys, start, order, r
 
 
 def row_offsets(dimension: int) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of 3 cells (x-1 .. x+1) around a cell, as offsets along the second and third
-    axes, each (n, 2) int64: the own row then the rows with a larger linear index (a half
-    search takes the own row from the particle's successor on), and all 3^(d-1) rows."""
-    everything = [tuple(reversed(o)) for o in itertools.product((-1, 0, 1),
+    """Rows of 2 SPAN + 1 cells (x-SPAN .. x+SPAN) around a cell, as offsets along the
+    second and third axes, each (n, 2) int64: the own row then the rows with a larger
+    linear index (a half search takes the own row from the particle's successor on), and
+    all (2 SPAN + 1)^(d-1) rows."""
+    everything = [tuple(reversed(o)) for o in itertools.product(range(-SPAN, SPAN + 1),
                                                                 repeat=dimension - 1)]
     def linear(offset):
-        return sum(c * 3 ** a for a, c in enumerate(offset))
+        return sum(c * (2 * SPAN + 1) ** a for a, c in enumerate(offset))
     pad = (0,) * (3 - dimension)
     zero = (0,) * (dimension - 1)
     forward = [zero] + [o for o in everything if linear(o) > 0]
@@ -268,11 +275,11 @@ class _CellSearch:
         self._counts = np.empty(0, np.int32)
 
     def grid(self, positions: np.ndarray, reach: float):
-        """Cell geometry covering ``positions`` with cells no smaller than ``reach``
+        """Cell geometry covering ``positions`` with cells no smaller than ``reach / SPAN``
         (larger if that would make more than about four cells per particle)."""
         lower, upper = self.compiled.bounding_box(positions)
         extent = upper - lower
-        cell = max(reach, 1e-300)
+        cell = max(reach / SPAN, 1e-300)
         ncells = np.maximum(np.ceil(extent / cell).astype(np.int64), 1)
         limit = 4 * positions.shape[0] + 64
         while np.prod(ncells) > limit:
