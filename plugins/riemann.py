@@ -15,7 +15,8 @@ def rusanov_flux(q_minus, w_minus, q_plus, w_plus, normal, params, scratch_minus
                  scratch_plus, out):
     """Rusanov flux in the frame of the interface (paper eqs. 8-11).
 
-    ``G.n = 1/2 (H(q-, v_bar) + H(q+, v_bar)).n - c/2 (q+ - q-)`` with
+    ``G.n = 1/2 (H(q-, v_bar) + H(q+, v_bar)).n - c/2 (q+ - q-)``, evaluated as
+    ``1/2 (F(q-).n + F(q+).n - (v_bar.n + c) q+ - (v_bar.n - c) q-)``, with
     ``H(q, v).n = F(q).n - q (v.n)``, ``v_bar = (v(q-) + v(q+))/2`` and ``c`` the largest
     |eigenvalue| of either state's moving-frame Jacobian along n:
     ``max |s - v_bar.n|`` over both states' extreme wave speeds s.
@@ -28,13 +29,14 @@ def rusanov_flux(q_minus, w_minus, q_plus, w_plus, normal, params, scratch_minus
         vn += 0.5 * (scratch_minus[a] + scratch_plus[a]) * normal[a]
     slow_minus, fast_minus = equation.wave_speeds(q_minus, w_minus, normal, params)
     slow_plus, fast_plus = equation.wave_speeds(q_plus, w_plus, normal, params)
-    speed = max(max(abs(slow_minus - vn), abs(fast_minus - vn)),
-                max(abs(slow_plus - vn), abs(fast_plus - vn)))
+    # max |s - v_bar.n| over the four speeds: with slow <= fast it is at the fastest or
+    # at the slowest of them.
+    speed = max(max(fast_minus, fast_plus) - vn, vn - min(slow_minus, slow_plus))
     equation.flux(q_minus, w_minus, normal, params, scratch_minus)
     equation.flux(q_plus, w_plus, normal, params, scratch_plus)
     for v in range(out.shape[0]):
-        out[v] = (0.5 * (scratch_minus[v] + scratch_plus[v] - vn * (q_minus[v] + q_plus[v]))
-                  - 0.5 * speed * (q_plus[v] - q_minus[v]))
+        out[v] = 0.5 * (scratch_minus[v] + scratch_plus[v] - (vn + speed) * q_plus[v]
+                        - (vn - speed) * q_minus[v])
     return vn, speed
 
 
