@@ -100,7 +100,7 @@ def _cell_sorted(positions, smoothing_length, scale, local_order, ghost_order):
     """The particle index of each position in cell order (locals, then ghosts), the
     positions (DIM, M) and ``scale * smoothing_length`` (M,) in that order."""
     n_local = local_order.shape[0]
-    sorted_index = np.empty(positions.shape[0], np.int64)
+    sorted_index = np.empty(positions.shape[0], np.int32)
     reach = np.empty(positions.shape[0])
     # Loops, not array expressions: those take seconds to compile.
     for t in range(positions.shape[0]):
@@ -124,56 +124,76 @@ def _row(key, x, y, z, row, ncells):
 
 
 @njit(cache=True, inline="always")
-def _distance2(sorted_positions, t, xi, yi, zi):
-    d = sorted_positions[0, t] - xi
+def _axes(ordered):
+    """The rows of ``ordered (DIM, M)`` as three vectors (repeated beyond DIM, unread)."""
+    return ordered[0], ordered[min(1, DIM - 1)], ordered[min(2, DIM - 1)]
+
+
+@njit(cache=True, inline="always")
+def _distance2(x, y, z, t, xi, yi, zi):
+    d = x[t] - xi
     r2 = d * d
     if DIM > 1:
-        d = sorted_positions[1, t] - yi
+        d = y[t] - yi
         r2 += d * d
     if DIM > 2:
-        d = sorted_positions[2, t] - zi
+        d = z[t] - zi
         r2 += d * d
     return r2
 
 
+@njit(cache=True, inline="always")
+def _half_candidates(first, last, x, y, z, reach, index, xi, yi, zi, reach_i, row, k):
+    """Append to ``row`` the candidates ``first .. last-1`` (cell-sorted) within reach of
+    particle (xi, yi, zi); ``k`` entries are already there; returns the new count.
+
+    Unsigned indices: numba then drops the negative-index wraparound from every load
+    and store (measured: 0.142 against 0.110 microseconds per particle for the search
+    loop, with the positions as one vector per axis and int32 indices)."""
+    # The last entry of a row is a scratch slot: candidates are written unconditionally
+    # at min(k, cap), so a miss after a full row never overwrites an entry.
+    cap = row.shape[0] - 1
+    t = np.uint64(first)
+    end = np.uint64(last)
+    while t < end:
+        r2 = _distance2(x, y, z, t, xi, yi, zi)
+        both = reach_i + reach[t]
+        # Write unconditionally and advance only on a hit: no branch to mispredict on
+        # the one candidate in three that is a neighbour.
+        row[min(k, cap)] = index[t]
+        k += (r2 < both * both) & (r2 > 0.0)
+        t += np.uint64(1)
+    return k
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
-def half_pairs_chunk(c, chunks, sorted_positions, sorted_reach, sorted_index, n_local, ncells,
-                     keys, local_start, ghost_start, forward, rows, neighbours, counts):
+def half_pairs_chunk(c, chunks, ordered, sorted_reach, sorted_index, n_local, ncells, keys,
+                     local_start, ghost_start, forward, rows, neighbours, counts):
     """Chunk c of the local particles in cell order (see ``half_pairs``)."""
-    # The last column is a scratch slot: candidates are written unconditionally at
-    # min(k, cap), so a miss after a full row never overwrites an entry.
-    cap = neighbours.shape[1] - 1
+    x, y, z = _axes(ordered)
     has_ghosts = sorted_index.shape[0] > n_local
     for s in range(c * n_local // chunks, (c + 1) * n_local // chunks):
         i = sorted_index[s]
         key = keys[i]
-        x = key % ncells[0]
-        y = (key // ncells[0]) % ncells[1]
-        z = key // (ncells[0] * ncells[1])
+        cx = key % ncells[0]
+        cy = (key // ncells[0]) % ncells[1]
+        cz = key // (ncells[0] * ncells[1])
         reach_i = sorted_reach[s]
-        xi = sorted_positions[0, s]
-        yi = sorted_positions[1, s] if DIM > 1 else 0.0
-        zi = sorted_positions[2, s] if DIM > 2 else 0.0
+        row = neighbours[i]
         k = 0
         for o in range(forward.shape[0]):
-            first, last = _row(key, x, y, z, forward[o], ncells)
+            first, last = _row(key, cx, cy, cz, forward[o], ncells)
             # The own row (o = 0, always in the grid) starts after i itself: later
-            # entries of i's cell, then the cell at +x.
-            for t in range(s + 1 if o == 0 else local_start[first], local_start[last]):
-                r2 = _distance2(sorted_positions, t, xi, yi, zi)
-                reach = reach_i + sorted_reach[t]
-                # Write unconditionally and advance only on a hit: no branch to
-                # mispredict on the one candidate in three that is a neighbour.
-                neighbours[i, min(k, cap)] = sorted_index[t]
-                k += (r2 < reach * reach) & (r2 > 0.0)
+            # entries of i's cell, then the cells at +x.
+            k = _half_candidates(s + 1 if o == 0 else local_start[first], local_start[last],
+                                 x, y, z, sorted_reach, sorted_index, x[s], y[s], z[s],
+                                 reach_i, row, k)
         if has_ghosts:
             for o in range(rows.shape[0]):
-                first, last = _row(key, x, y, z, rows[o], ncells)
-                for t in range(n_local + ghost_start[first], n_local + ghost_start[last]):
-                    r2 = _distance2(sorted_positions, t, xi, yi, zi)
-                    reach = reach_i + sorted_reach[t]
-                    neighbours[i, min(k, cap)] = sorted_index[t]
-                    k += (r2 < reach * reach) & (r2 > 0.0)
+                first, last = _row(key, cx, cy, cz, rows[o], ncells)
+                k = _half_candidates(n_local + ghost_start[first], n_local + ghost_start[last],
+                                     x, y, z, sorted_reach, sorted_index, x[s], y[s], z[s],
+                                     reach_i, row, k)
         counts[i] = k
 
 
@@ -203,23 +223,29 @@ def full_lists_chunk(c, chunks, positions, ordered, order, radius, n_local, ncel
                      start, rows, neighbours, counts):
     """Chunk c of the local particles (see ``full_lists``)."""
     cap = neighbours.shape[1] - 1
+    x, y, z = _axes(ordered)
     for i in range(c * n_local // chunks, (c + 1) * n_local // chunks):
         key = keys[i]
-        x = key % ncells[0]
-        y = (key // ncells[0]) % ncells[1]
-        z = key // (ncells[0] * ncells[1])
+        cx = key % ncells[0]
+        cy = (key // ncells[0]) % ncells[1]
+        cz = key // (ncells[0] * ncells[1])
         xi = positions[i, 0]
         yi = positions[i, 1] if DIM > 1 else 0.0
         zi = positions[i, 2] if DIM > 2 else 0.0
         reach2 = radius[i] * radius[i]
+        row = neighbours[i]
         k = 0
         for o in range(rows.shape[0]):
-            first, last = _row(key, x, y, z, rows[o], ncells)
-            for t in range(start[first], start[last]):
+            first, last = _row(key, cx, cy, cz, rows[o], ncells)
+            # Unsigned indices, as in _half_candidates.
+            t = np.uint64(start[first])
+            end = np.uint64(start[last])
+            while t < end:
                 j = order[t]
-                r2 = _distance2(ordered, t, xi, yi, zi)
-                neighbours[i, min(k, cap)] = j
+                r2 = _distance2(x, y, z, t, xi, yi, zi)
+                row[min(k, cap)] = j
                 k += (r2 <= reach2) & (j != i)
+                t += np.uint64(1)
         counts[i] = k
 
 
