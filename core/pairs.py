@@ -15,7 +15,9 @@ magnitude ``|grad_i W_ij| = -kappa_d f'(r/h_ij) / h_ij^(d+1)``, so that
                      flux, vector, out_i, out_j) -> signal speed
 
 which writes what the pair adds to particle i's and to particle j's accumulators
-(``out_i``, ``out_j``, length NACC). ``fields (M, F)`` holds the scheme's per-particle
+(``out_i``, ``out_j``, length NACC). ``j`` is unsigned (uint64): numba then drops the
+negative-index wraparound from every load of j's data (measured: 5% off the pair loop);
+a pair function indexes with it and does no arithmetic on it. ``fields (M, F)`` holds the scheme's per-particle
 data, one row per particle (a pair reads all of j's data from one row);
 ``settings`` is a tuple of scalars. The scratch vectors (``q_*`` and ``flux`` of
 length NVAR, ``w_*`` NPRIM, ``scratch_*`` NSCRATCH = max(NVAR, NPRIM, DIM), ``vector``
@@ -91,7 +93,7 @@ def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, coun
         speed_i = partial_speed[c, i]
         hi = smoothing_length[i]
         for m in range(counts[i]):
-            j = neighbours[i, m]
+            j = np.uint64(neighbours[i, m])
             r2 = 0.0
             for a in range(DIM):
                 normal[a] = positions[j, a] - positions[i, a]
@@ -113,7 +115,7 @@ def pair_chunk(c, chunks, positions, smoothing_length, n_local, neighbours, coun
                 sum_i[k] += out_i[k]
             if s > speed_i:
                 speed_i = s
-            if j < n_local:
+            if j < np.uint64(n_local):
                 for k in range(NACC):
                     partial[c, j, k] += out_j[k]
                 if s > partial_speed[c, j]:
