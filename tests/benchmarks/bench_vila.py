@@ -5,9 +5,11 @@
     python tests/benchmarks/bench_vila.py --quick --scheme standard-sph [--set scheme.density=continuity]
 
 Prints, for one thread and for all cores, microseconds per particle per right-hand side
-evaluation for each phase the scheme times (V&BM: neighbour search with ghosts and cells,
-reconstruction, i.e. packing the particle data, and the flux loop of pair sums and
-per-particle terms) and their total; then the cold start (empty caches: compiling every
+evaluation for each phase the scheme times (V&BM: neighbour search with ghosts and
+cells, reconstruction, i.e. packing the particle data, and the flux loop of pair sums
+and per-particle terms) and their total: the fastest of ``--repeats`` evaluations in the
+fastest of ``--rounds`` rounds that alternate over all configurations (this guest's
+speed varies for minutes at a time with the host's load); then the cold start (empty caches: compiling every
 specialisation) and the warm start (a second process loading them from the disk
 cache), each up to the first evaluation.
 """
@@ -31,32 +33,39 @@ def spacing(count: float) -> float:
     return math.sqrt(math.pi * 1.5 ** 2 / count)
 
 
-def measure(count: float, threads: int, repeats: int, overrides=()) -> dict:
+def prepared(count: float, output: str, overrides=()):
+    """The EP1 simulation with about ``count`` particles, sorted by cell, one right-hand
+    side evaluated (so every kernel is compiled)."""
+    from sphfv import Simulation
+
+    simulation = Simulation.from_config({"case": {"name": "ep1", "dx": spacing(count)},
+                                         "output": {"directory": output}}, overrides)
+    simulation._sort_by_cell()
+    simulation.scheme.rhs(simulation.state)
+    return simulation
+
+
+def measure(simulation, threads: int, repeats: int) -> dict:
+    """The fastest of ``repeats`` right-hand sides on ``threads`` threads, per phase, in
+    microseconds per particle."""
     import numba
     import numpy as np
 
-    from sphfv import Simulation
-
     numba.set_num_threads(threads)
-    with tempfile.TemporaryDirectory() as output:
-        simulation = Simulation.from_config({"case": {"name": "ep1", "dx": spacing(count)},
-                                             "output": {"directory": output}}, overrides)
-        simulation._sort_by_cell()
-        state = simulation.state
-        simulation.scheme.rhs(state)
-        best: dict[str, float] = {}
-        for _ in range(repeats):
-            start = time.perf_counter()
-            derivatives = simulation.scheme.rhs(state)
-            total = time.perf_counter() - start
-            for key, value in {**derivatives.timings, "total": total}.items():
-                best[key] = min(best.get(key, math.inf), value)
-        per_particle = {k: 1e6 * v / state.size for k, v in best.items()}
-        per_particle["particles"] = state.size
-        per_particle["pairs_per_particle"] = float(np.mean(
-            simulation.scheme.search._counts[:state.size]))
-        per_particle["phases"] = list(derivatives.timings)
-        return per_particle
+    state = simulation.state
+    best: dict[str, float] = {}
+    for _ in range(repeats):
+        start = time.perf_counter()
+        derivatives = simulation.scheme.rhs(state)
+        total = time.perf_counter() - start
+        for key, value in {**derivatives.timings, "total": total}.items():
+            best[key] = min(best.get(key, math.inf), value)
+    per_particle = {k: 1e6 * v / state.size for k, v in best.items()}
+    per_particle["particles"] = state.size
+    per_particle["pairs_per_particle"] = float(np.mean(
+        simulation.scheme.search._counts[:state.size]))
+    per_particle["phases"] = list(derivatives.timings)
+    return per_particle
 
 
 def start_time(cache: str) -> float:
@@ -78,23 +87,36 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--scheme", default="vila")
     parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    parser.add_argument("--rounds", type=int, default=3,
+                        help="time every configuration in each of this many rounds, "
+                             "alternating; the fastest round counts")
     arguments = parser.parse_args()
     overrides = [f"scheme.name={arguments.scheme}", *arguments.set]
     import numba
 
     cores = numba.config.NUMBA_NUM_THREADS
     sizes = ["1e4", "1e5"] if arguments.quick else list(SIZES)
+    best: dict[tuple[str, int], dict] = {}
+    with tempfile.TemporaryDirectory() as output:
+        simulations = {label: prepared(SIZES[label], os.path.join(output, label), overrides)
+                       for label in sizes}
+        for _ in range(arguments.rounds):
+            for label in sizes:
+                for threads in sorted({1, cores}):
+                    repeats = (arguments.repeats if SIZES[label] < 5e5
+                               else max(2, arguments.repeats // 2))
+                    row = measure(simulations[label], threads, repeats)
+                    kept = best.setdefault((label, threads), row)
+                    if row["total"] < kept["total"]:
+                        best[(label, threads)] = row
     rows = []
-    for label in sizes:
-        for threads in sorted({1, cores}):
-            repeats = arguments.repeats if SIZES[label] < 5e5 else max(2, arguments.repeats // 2)
-            row = measure(SIZES[label], threads, repeats, overrides)
-            row.update(size=label, threads=threads)
-            rows.append(row)
-            phases = "  ".join(f"{phase} {row[phase]:.3f}" for phase in row["phases"])
-            print(f"{arguments.scheme}: N = {row['particles']:>8d} ({label})  threads {threads}  "
-                  f"pairs/particle {row['pairs_per_particle']:5.1f}  us/particle/evaluation: "
-                  f"{phases}  total {row['total']:.3f}", flush=True)
+    for (label, threads), row in best.items():
+        row.update(size=label, threads=threads)
+        rows.append(row)
+        phases = "  ".join(f"{phase} {row[phase]:.3f}" for phase in row["phases"])
+        print(f"{arguments.scheme}: N = {row['particles']:>8d} ({label})  threads {threads}  "
+              f"pairs/particle {row['pairs_per_particle']:5.1f}  us/particle/evaluation: "
+              f"{phases}  total {row['total']:.3f}", flush=True)
     by_size = {}
     for row in rows:
         by_size.setdefault(row["size"], {})[row["threads"]] = row["total"]
