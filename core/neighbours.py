@@ -37,10 +37,10 @@ SPAN = 2
 PARALLEL_THRESHOLD = 4096
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def cell_keys(positions, lower, inverse_cell, ncells, keys):
     """Linear cell index of each particle, clamped into the grid."""
-    for i in range(positions.shape[0]):
+    for i in prange(positions.shape[0]):
         key = 0
         stride = 1
         for a in range(DIM):
@@ -83,19 +83,18 @@ def counting_sort(keys, ncell):
     return start, order
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def sorted_positions(positions, order):
     """Positions (DIM, M) in the order ``order``: the candidates of a row of cells are
-    then contiguous in memory, one array per axis. (On one thread: the copy costs 1%
-    of the search, less than a parallel region takes to compile.)"""
+    then contiguous in memory, one array per axis."""
     out = np.empty((DIM, order.shape[0]))
-    for t in range(order.shape[0]):
+    for t in prange(order.shape[0]):
         for a in range(DIM):
             out[a, t] = positions[order[t], a]
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _cell_sorted(positions, smoothing_length, scale, local_order, ghost_order):
     """The particle index of each position in cell order (locals, then ghosts), the
     positions (DIM, M) and ``scale * smoothing_length`` (M,) in that order."""
@@ -103,7 +102,7 @@ def _cell_sorted(positions, smoothing_length, scale, local_order, ghost_order):
     sorted_index = np.empty(positions.shape[0], np.int32)
     reach = np.empty(positions.shape[0])
     # Loops, not array expressions: those take seconds to compile.
-    for t in range(positions.shape[0]):
+    for t in prange(positions.shape[0]):
         sorted_index[t] = local_order[t] if t < n_local else n_local + ghost_order[t - n_local]
         reach[t] = scale * smoothing_length[sorted_index[t]]
     return sorted_index, sorted_positions(positions, sorted_index), reach

@@ -35,7 +35,7 @@ class FirstOrder(Reconstruction):
     def prepare(self, context: PairContext, out: np.ndarray) -> None:
         nvar = context.equation.nvar
         out[:, :nvar] = context.conserved
-        out[:, nvar:] = context.primitives(context.conserved)
+        context.primitives(context.conserved, out[:, nvar:])
 
 
 @hookimpl
