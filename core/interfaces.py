@@ -195,7 +195,9 @@ class Reconstruction(Plugin):
     ``out (M, columns)`` for every local and ghost particle. The compiled function
     ``midpoint_state(fields, column, i, normal, distance, params, q_out, w_out)`` reads
     particle i's data from ``fields[i, column:]`` and writes its conserved ``(nvar,)``
-    and primitive ``(nprim,)`` state at ``r_i + distance * normal``.
+    and primitive ``(nprim,)`` state at ``r_i + distance * normal``. The particle index
+    may be signed (int64) or unsigned (uint64: the pair loop passes j so): index with
+    it, do no arithmetic on it (numba makes mixed signed and unsigned integers float64).
     """
 
     compiled_names: ClassVar[tuple[str, ...]] = ("midpoint_state",)

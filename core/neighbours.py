@@ -32,8 +32,8 @@ DIM = 0
 # candidates per particle instead of 72 (measured, EP1, 1e5 particles, one thread: 0.155
 # against 0.203 microseconds per particle; 0.164 with SPAN = 3).
 SPAN = 2
-# Below this many local particles one thread searches: handing work to a second thread
-# costs more than the work.
+# Below this many local particles the candidate scan is one chunk, on one thread:
+# handing work to a second thread costs more than the work.
 PARALLEL_THRESHOLD = 4096
 
 

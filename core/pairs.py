@@ -45,13 +45,11 @@ from sphfv.core.scratch import scratch_vector
 # loop 3% to 9% faster than with signless zeros alone).
 FASTMATH = {"contract", "arcp", "nsz"}
 
+# Bound per specialisation (``constants``); left unbound, compiling fails instead of
+# giving vectors of length zero.
 interaction = None
 kernel = None
-DIM = 0
-NVAR = 0
-NPRIM = 0
-NACC = 0
-NSCRATCH = 0
+DIM = NVAR = NPRIM = NACC = NSCRATCH = None
 
 
 def constants(equation, dimension: int, nacc: int) -> dict:

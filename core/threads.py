@@ -1,7 +1,7 @@
 """How many threads the compiled loops use.
 
-The loops split their particles into one chunk per thread and run the chunks with
-numba's ``prange``; chunk c always covers the same particles and partial sums are added
+The loops split their particles into one chunk per thread (one chunk in all below a
+few thousand particles) and run the chunks with numba's ``prange``; chunk c always covers the same particles and partial sums are added
 in chunk order, so the results do not depend on which thread ran which chunk.
 """
 

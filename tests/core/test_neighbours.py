@@ -10,8 +10,8 @@ from sphfv.core.neighbours import PairSearch, brute_force_pairs
 @pytest.mark.parametrize("chunked", [False, True])
 @pytest.mark.parametrize("dimension", [1, 2, 3])
 def test_half_lists_hold_every_pair_within_reach_exactly_once(dimension, chunked, monkeypatch):
-    if chunked:  # the particles split between threads, as in a large run
-        monkeypatch.setattr(neighbour_search, "PARALLEL_THRESHOLD", 0)
+    if chunked:  # the particles split into chunks, as in a large run, whatever the threads
+        monkeypatch.setattr(neighbour_search, "_chunks", lambda n_local: 3)
     rng = np.random.default_rng(dimension)
     n_local, n_ghost = 400, 60
     positions = rng.random((n_local + n_ghost, dimension))
@@ -34,13 +34,13 @@ def test_capacity_grows_when_a_list_overflows():
     assert counts.max() > 8 and neighbours.shape[1] >= counts.max()
 
 
-@pytest.mark.parametrize("dimension", [1, 2])
+@pytest.mark.parametrize("dimension", [1, 2, 3])
 @pytest.mark.parametrize("chunked", [False, True])
 def test_stencil_lists_hold_every_particle_within_each_radius(dimension, chunked, monkeypatch):
     from sphfv.core.neighbours import StencilSearch
 
     if chunked:
-        monkeypatch.setattr(neighbour_search, "PARALLEL_THRESHOLD", 0)
+        monkeypatch.setattr(neighbour_search, "_chunks", lambda n_local: 3)
     rng = np.random.default_rng(3)
     n_local, n_ghost = 300, 50
     positions = rng.random((n_local + n_ghost, dimension))
