@@ -24,7 +24,7 @@ import itertools
 import numpy as np
 from numba import njit, prange
 
-from sphfv.core.threads import thread_count
+from sphfv.core.threads import chunk_count
 
 DIM = 0
 # Cells are 1/SPAN of the reach, so a particle's candidates lie in the rows of 2 SPAN + 1
@@ -32,9 +32,6 @@ DIM = 0
 # candidates per particle instead of 72 (measured, EP1, 1e5 particles, one thread: 0.155
 # against 0.203 microseconds per particle; 0.164 with SPAN = 3).
 SPAN = 2
-# Below this many local particles the candidate scan is one chunk, on one thread:
-# handing work to a second thread costs more than the work.
-PARALLEL_THRESHOLD = 4096
 
 
 @njit(cache=True, parallel=True)
@@ -112,8 +109,8 @@ def _cell_sorted(positions, smoothing_length, scale, local_order, ghost_order):
 def _row(key, x, y, z, row, ncells):
     """First and one-past-last cell of the row at offset ``row (2,)`` (along the second
     and third axes) from cell (x, y, z), cells x-SPAN .. x+SPAN clamped to the grid; an
-    empty range outside the grid. The cells of a row are consecutive keys, so their particles
-    are one contiguous range of a cell-sorted array."""
+    empty range outside the grid. The cells of a row are consecutive keys, so their
+    particles are one contiguous range of a cell-sorted array."""
     yy = y + row[0]
     zz = z + row[1]
     if yy < 0 or yy >= ncells[1] or zz < 0 or zz >= ncells[2]:
@@ -278,10 +275,6 @@ def row_offsets(dimension: int) -> tuple[np.ndarray, np.ndarray]:
             np.array([o + pad for o in everything], dtype=np.int64).reshape(-1, 2))
 
 
-def _chunks(n_local: int) -> int:
-    return thread_count() if n_local >= PARALLEL_THRESHOLD else 1
-
-
 class _CellSearch:
     """What the searches share: the specialised loops, the cell grid, and list buffers
     kept between calls (a run allocates them once) that grow when a row overflows."""
@@ -355,7 +348,7 @@ class PairSearch(_CellSearch):
         local_start, local_order = c.counting_sort(keys[:n_local], ncell)
         ghost_start, ghost_order = c.counting_sort(keys[n_local:], ncell)
         return self._fill(n_local, lambda neighbours, counts: c.half_pairs(
-            _chunks(n_local), positions, smoothing_length, n_local, support, ncells, keys,
+            chunk_count(n_local), positions, smoothing_length, n_local, support, ncells, keys,
             local_start, local_order, ghost_start, ghost_order, self.forward, self.rows,
             neighbours, counts))
 
@@ -373,7 +366,7 @@ class StencilSearch(_CellSearch):
         keys, ncell, ncells = self._keys(positions, float(radius.max()))
         start, order = c.counting_sort(keys, ncell)
         return self._fill(n_local, lambda neighbours, counts: c.full_lists(
-            _chunks(n_local), positions, radius, n_local, ncells, keys, start, order,
+            chunk_count(n_local), positions, radius, n_local, ncells, keys, start, order,
             self.rows, neighbours, counts))
 
 

@@ -17,8 +17,9 @@ magnitude ``|grad_i W_ij| = -kappa_d f'(r/h_ij) / h_ij^(d+1)``, so that
 which writes what the pair adds to particle i's and to particle j's accumulators
 (``out_i``, ``out_j``, length NACC). ``j`` is unsigned (uint64): numba then drops the
 negative-index wraparound from every load of j's data (measured: 5% off the pair loop);
-a pair function indexes with it and does no arithmetic on it. ``fields (M, F)`` holds the scheme's per-particle
-data, one row per particle (a pair reads all of j's data from one row);
+a pair function indexes with it and does no arithmetic on it. ``fields (M, F)`` holds
+the scheme's per-particle data, one row per particle (a pair reads all of j's data from
+one row);
 ``settings`` is a tuple of scalars. The scratch vectors (``q_*`` and ``flux`` of
 length NVAR, ``w_*`` NPRIM, ``scratch_*`` NSCRATCH = max(NVAR, NPRIM, DIM), ``vector``
 DIM) are on the stack (``sphfv.core.scratch``), allocated once per chunk and passed one

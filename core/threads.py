@@ -1,8 +1,9 @@
-"""How many threads the compiled loops use.
+"""How many threads and chunks the compiled loops use.
 
-The loops split their particles into one chunk per thread (one chunk in all below a
-few thousand particles) and run the chunks with numba's ``prange``; chunk c always covers the same particles and partial sums are added
-in chunk order, so the results do not depend on which thread ran which chunk.
+The loops split their particles into one chunk per thread (one chunk in all below
+``PARALLEL_THRESHOLD`` particles) and run the chunks with numba's ``prange``; chunk c
+always covers the same particles and partial sums are added in chunk order, so the
+results do not depend on which thread ran which chunk.
 """
 
 from __future__ import annotations
@@ -14,3 +15,13 @@ def thread_count() -> int:
     """Threads used for chunked loops: numba's thread count (``NUMBA_NUM_THREADS`` or
     ``numba.set_num_threads``)."""
     return numba.get_num_threads()
+
+
+# Below this many particles one chunk does the whole loop: handing work to a second
+# thread costs more than the work.
+PARALLEL_THRESHOLD = 4096
+
+
+def chunk_count(particles: int) -> int:
+    """Chunks a loop over ``particles`` particles is cut into."""
+    return thread_count() if particles >= PARALLEL_THRESHOLD else 1

@@ -75,7 +75,7 @@ from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace, specialise
 from ...core.state import Derivatives, particle_spacing
-from ...core.threads import thread_count
+from ...core.threads import chunk_count
 
 equation = kernel = eos = None  # bound per specialisation
 SUMMATION = False  # bound per specialisation: density by summation (else continuity)
@@ -85,9 +85,6 @@ KAPPA = 1.0  # bound per specialisation: the kernel's normalisation in DIM dimen
 
 # eta^2 / h_ij^2 in mu_ij: keeps mu bounded for close pairs (Monaghan 1992).
 ETA2 = 0.01
-
-# Below this many particles one thread does the whole loop (as for V&BM).
-PARALLEL_THRESHOLD = 4096
 
 # Columns of the fields array: one row per local or ghost particle.
 VOLUME, MASS, SMOOTHING, DENSITY, PRESSURE, SOUND, VELOCITY = range(7)
@@ -226,13 +223,15 @@ class StandardSPH(Scheme):
                                                              "particle": density_particle},
                                              **bound),
                     "kernel": kernel_ns},
-            pairs.constants(equation, dimension, 1), key=(equation.specialisation_key(), "standard-sph density"))
+            pairs.constants(equation, dimension, 1),
+            key=(equation.specialisation_key(), "standard-sph density"))
         self.force_loops = specialise(
             pairs, {"interaction": namespace("interaction", {"pair": force_pair,
                                                              "particle": force_particle},
                                              **bound),
                     "kernel": kernel_ns},
-            pairs.constants(equation, dimension, self.nacc), key=(equation.specialisation_key(), "standard-sph force"))
+            pairs.constants(equation, dimension, self.nacc),
+            key=(equation.specialisation_key(), "standard-sph force"))
         self._buffers_key = None
 
     def smoothing_length(self, volumes):
@@ -266,7 +265,7 @@ class StandardSPH(Scheme):
         h = ext.of_locals(h_local)
         neighbours, counts = self.search(ext.positions, h, n, self.kernel.support)
         searched = time.perf_counter()
-        chunks = thread_count() if n >= PARALLEL_THRESHOLD else 1
+        chunks = chunk_count(n)
         density, partial, partial_speed, fields = self._buffers(chunks, n, m)
         fields[:, VOLUME] = ext.volumes
         fields[:, MASS] = ext.volumes * ext.conserved[:, 0]

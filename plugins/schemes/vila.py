@@ -33,7 +33,7 @@ from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace, specialise
 from ...core.state import Derivatives, particle_spacing
-from ...core.threads import thread_count
+from ...core.threads import chunk_count
 
 equation = riemann = reconstruction = None  # bound per specialisation
 HAS_SOURCE = False  # bound per specialisation: the equation has a source term
@@ -42,10 +42,6 @@ CONSISTENT = True  # bound per specialisation: the form of the scheme (chi = 1)
 # (weights, and the column offset of each time node's data); one node for all but ADER.
 TIME_WEIGHTS = (1.0,)
 TIME_STRIDE = 0
-
-# Below this many particles one thread does the whole loop: the cost of handing work to
-# a second thread is larger than the work.
-PARALLEL_THRESHOLD = 4096
 
 
 VOLUME = 0  # column of the volume in the fields array; the reconstruction's data follow
@@ -271,7 +267,7 @@ class Vila(Scheme):
         m = ext.volumes.shape[0]
         neighbours, counts = self.search(ext.positions, h, n, self.kernel.support)
         searched = clock()
-        chunks = thread_count() if n >= PARALLEL_THRESHOLD else 1
+        chunks = chunk_count(n)
         columns = RECONSTRUCTION + self.reconstruction.columns(self.equation)
         partial, partial_speed, fields = self._buffers(chunks, n, m, columns)
         context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, ext.source,

@@ -11,7 +11,7 @@ from sphfv.core.neighbours import PairSearch, brute_force_pairs
 @pytest.mark.parametrize("dimension", [1, 2, 3])
 def test_half_lists_hold_every_pair_within_reach_exactly_once(dimension, chunked, monkeypatch):
     if chunked:  # the particles split into chunks, as in a large run, whatever the threads
-        monkeypatch.setattr(neighbour_search, "_chunks", lambda n_local: 3)
+        monkeypatch.setattr(neighbour_search, "chunk_count", lambda n_local: 3)
     rng = np.random.default_rng(dimension)
     n_local, n_ghost = 400, 60
     positions = rng.random((n_local + n_ghost, dimension))
@@ -40,7 +40,7 @@ def test_stencil_lists_hold_every_particle_within_each_radius(dimension, chunked
     from sphfv.core.neighbours import StencilSearch
 
     if chunked:
-        monkeypatch.setattr(neighbour_search, "_chunks", lambda n_local: 3)
+        monkeypatch.setattr(neighbour_search, "chunk_count", lambda n_local: 3)
     rng = np.random.default_rng(3)
     n_local, n_ghost = 300, 50
     positions = rng.random((n_local + n_ghost, dimension))
