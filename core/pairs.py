@@ -30,8 +30,9 @@ Sums are collected per chunk of particles and added in chunk order, so results d
 depend on thread scheduling. ``pair_sums`` and ``particle_terms`` run the chunks on
 numba's threads (``prange`` over chunks): the neighbour search and the reconstruction
 use the same threads, where a separate pool of Python threads competed with numba's
-spinning workers (measured at 1e4 particles, 2 threads: search and pair loop 0.61
-against 0.49 microseconds per particle).
+spinning workers (tests/benchmarks/bench_vila.py at 1e4 particles: a two-thread
+speed-up of 0.88x with the pool, 1.87x with ``prange``, together with the scratch
+vectors on the stack).
 """
 
 from __future__ import annotations
