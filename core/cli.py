@@ -2,7 +2,8 @@
 
     sphfv run CONFIG [--set section.key=value ...]   run a configuration
     sphfv restart SNAPSHOT [--set ...]               continue a run from a snapshot
-    sphfv plugins                                    everything registered, by kind
+    sphfv plugins                                    every plugin by kind: description,
+                                                     distribution, parameters
     sphfv cases                                      the registered cases
     sphfv plot SNAPSHOT|DIRECTORY [...] [--field F ...] [--cut y=0] [--label L ...] [-o PNG]
                                                      one snapshot, or several overlaid
@@ -12,13 +13,14 @@
                                                      the case's reference (convergence.md,
                                                      convergence.png)
 
-Bad input (configuration, plugin names, values, files) exits with status 2 and a
-one-line message; a run that becomes unphysical exits with status 3.
+Bad input (command-line usage, configuration, plugin names, values, files) exits with
+status 2 and a one-line message; a run that becomes unphysical exits with status 3.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 
 from .errors import ConfigError, UnphysicalStateError
@@ -27,9 +29,17 @@ EXIT_BAD_INPUT = 2
 EXIT_UNPHYSICAL = 3
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors in one line, like every other bad input (argparse
+    prints the usage first; ``--help`` still does)."""
+
+    def error(self, message):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sphfv", description="Meshless particle "
-                                     "finite-volume schemes (Vila-Ben Moussa SPH).")
+    parser = _Parser(prog="sphfv", description="Meshless particle "
+                     "finite-volume schemes (Vila-Ben Moussa SPH).")
     commands = parser.add_subparsers(dest="command", required=True)
     run = commands.add_parser("run", help="run a configuration (TOML or JSON)")
     run.add_argument("config")
@@ -40,7 +50,8 @@ def _parser() -> argparse.ArgumentParser:
     restart.add_argument("snapshot")
     restart.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     restart.add_argument("--no-progress", action="store_true")
-    commands.add_parser("plugins", help="list registered plugins by kind")
+    commands.add_parser("plugins", help="list registered plugins by kind, each with its "
+                        "description, distribution and parameters (type, default, meaning)")
     commands.add_parser("cases", help="list registered cases")
     plot = commands.add_parser(
         "plot", help="PNG of snapshot fields or cuts; several snapshots are overlaid on a "
@@ -49,7 +60,10 @@ def _parser() -> argparse.ArgumentParser:
                       help="snapshot file, or a directory (its last snapshot); several to "
                       "compare runs")
     plot.add_argument("--field", action="append", default=None,
-                      help="primitive field (repeatable: one panel row per field; default rho)")
+                      help="primitive field (repeatable: one panel row per field; default: "
+                      "the plot fields the snapshot's equation declares, its first "
+                      "primitive variable unless it says otherwise: rho for euler, tait "
+                      "and glm-mhd)")
     plot.add_argument("--cut", default=None, help="e.g. y=0: particles on that line "
                       "against the case's reference")
     plot.add_argument("--label", action="append", default=None,
@@ -64,7 +78,10 @@ def _parser() -> argparse.ArgumentParser:
     convergence.add_argument("--dx", nargs="+", required=True, metavar="DX",
                              help="particle spacings, coarse to fine (at least 2)")
     convergence.add_argument("--field", action="append", default=None,
-                             help="primitive field to measure (repeatable; default rho, vx)")
+                             help="primitive field to measure (repeatable; default: the "
+                             "convergence fields the equation declares, its first primitive "
+                             "variable unless it says otherwise: rho and vx for euler, tait "
+                             "and glm-mhd)")
     convergence.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     convergence.add_argument("-o", "--output", default=None, metavar="DIRECTORY",
                              help="default: the configuration's [output] directory")
@@ -76,6 +93,53 @@ def _spacings(texts) -> list[float]:
         return [float(text) for text in texts]
     except ValueError:
         raise ConfigError(f"--dx {' '.join(texts)}: expected numbers") from None
+
+
+def _type_name(annotation) -> str:
+    """``float``, ``tuple[float, float]``, ``Literal['state', 'gauss']``, ``str | None``."""
+    if isinstance(annotation, type) and not getattr(annotation, "__args__", None):
+        return annotation.__name__
+    return re.sub(r"\b(typing|typing_extensions|builtins)\.", "", str(annotation))
+
+
+_BOUNDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+
+
+def _number(value) -> str:
+    return f"{value:g}" if isinstance(value, (int, float)) else repr(value)
+
+
+def describe_parameter(name: str, info) -> str:
+    """One parameter of a plugin's pydantic ``Parameters`` (its ``FieldInfo``):
+    ``x0: float (> 0, < 1) = 0.5  # initial discontinuity``."""
+    bounds = [f"{symbol} {_number(getattr(item, key))}" for item in info.metadata
+              for key, symbol in _BOUNDS if getattr(item, key, None) is not None]
+    text = f"{name}: {_type_name(info.annotation)}"
+    if bounds:
+        text += f" ({', '.join(bounds)})"
+    text += " (required)" if info.is_required() else \
+        f" = {info.get_default(call_default_factory=True)!r}"
+    if info.description:
+        text += f"  # {' '.join(info.description.split())}"
+    return text
+
+
+def plugin_listing(registry) -> str:
+    """What ``sphfv plugins`` prints: per kind, one line per plugin (name, description,
+    distribution) and one indented line per parameter."""
+    from .registry import KINDS
+
+    width = max((len(name) for kind in KINDS for name in registry.names(kind)), default=0)
+    lines = []
+    for kind in KINDS:
+        lines.append(f"{kind}:")
+        for name in registry.names(kind):
+            cls = registry.get(kind, name)
+            lines.append(f"  {name:{width}s}  {cls.description()}  "
+                         f"[{registry.distribution(kind, name)}]")
+            lines += [f"      {describe_parameter(key, info)}"
+                      for key, info in cls.Parameters.model_fields.items()]
+    return "\n".join(lines)
 
 
 def _run(simulation, progress: bool) -> int:
@@ -96,30 +160,27 @@ def main(argv=None) -> int:
             progress = simulation.config.output.progress and not arguments.no_progress
             return _run(simulation, progress)
         if arguments.command == "plugins":
-            from .registry import KINDS, default_registry
-            registry = default_registry()
-            for kind in KINDS:
-                print(f"{kind}:")
-                for name in registry.names(kind):
-                    cls = registry.get(kind, name)
-                    print(f"  {name:18s} {cls.summary()}  [{cls.__module__}]")
+            from .registry import default_registry
+            print(plugin_listing(default_registry()))
             return 0
         if arguments.command == "cases":
             from .registry import default_registry
             registry = default_registry()
-            for name in registry.names("case"):
+            names = registry.names("case")
+            width = max(map(len, names), default=0)
+            for name in names:
                 cls = registry.get("case", name)
-                print(f"{name:12s} {cls.dimension}D  {cls.summary()}")
+                print(f"{name:{width}s}  {cls.dimension}D  {cls.description()}")
             return 0
         if arguments.command == "plot":
             from .plot import plot_snapshots
-            print(plot_snapshots(arguments.snapshots, arguments.field or ["rho"],
-                                 arguments.cut, arguments.output, arguments.label))
+            print(plot_snapshots(arguments.snapshots, arguments.field, arguments.cut,
+                                 arguments.output, arguments.label))
             return 0
         if arguments.command == "convergence":
             from .convergence import run_study
-            study = run_study(arguments.config, _spacings(arguments.dx),
-                              arguments.field or ("rho", "vx"), arguments.set, arguments.output)
+            study = run_study(arguments.config, _spacings(arguments.dx), arguments.field,
+                              arguments.set, arguments.output)
             print(study.markdown())
             for path in study.save():
                 print(path)

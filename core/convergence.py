@@ -21,6 +21,7 @@ import numpy as np
 from .config import load_config
 from .errors import ConfigError
 from .norms import error_norms, observed_orders
+from .registry import default_registry
 from .simulation import Simulation
 
 NORMS = ("L1", "L2", "Linf")
@@ -136,10 +137,12 @@ def _order(value: float | None) -> str:
     return "-" if value is None else f"{value:.2f}"
 
 
-def run_study(config_source, dxs, fields=("rho", "vx"), overrides=(),
+def run_study(config_source, dxs, fields=None, overrides=(),
               output_directory=None) -> Study:
     """Run ``config_source`` (TOML/JSON path or dict) at each particle spacing of ``dxs``
-    and measure the error of ``fields`` against the case's reference at the final time.
+    and measure the error of ``fields`` against the case's reference at the final time;
+    ``fields`` defaults to the equation's ``convergence_fields`` (rho and vx for the
+    built-in equations, the first primitive variable unless an equation says otherwise).
 
     dxs: spacings (length units), at least two, positive and distinct, in the order the
     orders are to be taken (the paper's: coarse to fine). overrides: ``section.key=value``
@@ -156,14 +159,19 @@ def run_study(config_source, dxs, fields=("rho", "vx"), overrides=(),
                           f"{', '.join(f'{v:g}' for v in dxs)}")
     if len(set(dxs)) != len(dxs):
         raise ConfigError(f"spacings dx must be distinct, got {', '.join(f'{v:g}' for v in dxs)}")
-    fields = tuple(dict.fromkeys(fields))
-    if not fields:
-        raise ConfigError("a convergence study needs at least one field")
     overrides = list(overrides)
-    config = load_config(config_source, overrides)
+    registry = default_registry()
+    config = load_config(config_source, overrides, registry)
     if config.case is None:
         raise ConfigError("[case] is required: a convergence study compares with the "
                           "case's reference solution")
+    if fields is None:
+        dimension = registry.get("case", config.case.name).dimension
+        fields = registry.get("equation", config.equation.name)(
+            config.equation.parameters, dimension).convergence_fields
+    fields = tuple(dict.fromkeys(fields))
+    if not fields:
+        raise ConfigError("a convergence study needs at least one field")
     directory = Path(output_directory if output_directory is not None
                      else config.output.directory)
     description = (f"case {config.case.name}, t = {config.integrator.t_end:g}, scheme "

@@ -36,7 +36,8 @@ class PluginParameters(BaseModel):
 
 
 class Plugin:
-    """Common part of all plugins: a name, a summary and validated parameters."""
+    """Common part of all plugins: a name, a one-line description and validated
+    parameters."""
 
     name: ClassVar[str]
     Parameters: ClassVar[type[PluginParameters]] = PluginParameters
@@ -45,9 +46,11 @@ class Plugin:
         self.parameters = parameters if parameters is not None else self.Parameters()
 
     @classmethod
-    def summary(cls) -> str:
-        """First line of the class docstring."""
-        return (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
+    def description(cls) -> str:
+        """What ``sphfv plugins`` and ``sphfv cases`` print: the first paragraph of the
+        class docstring, in one line. (Called on the class: a subclass must not reuse
+        the name for an instance method.)"""
+        return " ".join((cls.__doc__ or "").strip().split("\n\n")[0].split())
 
 
 @njit(cache=True)
@@ -116,6 +119,18 @@ class Equation(Plugin):
     def params(self) -> np.ndarray:
         """The float64 parameter array handed to every compiled function."""
         return np.zeros(1)
+
+    @property
+    def plot_fields(self) -> tuple[str, ...]:
+        """Primitive variables ``sphfv plot`` draws when no ``--field`` is given (one
+        panel row each); default: the first primitive variable."""
+        return tuple(self.primitive_variables[:1])
+
+    @property
+    def convergence_fields(self) -> tuple[str, ...]:
+        """Primitive variables whose errors ``sphfv convergence`` (``run_study``)
+        measures when no ``--field`` is given; default: the first primitive variable."""
+        return tuple(self.primitive_variables[:1])
 
     @property
     def solenoidal_fields(self) -> dict[str, tuple[str, ...]]:

@@ -37,19 +37,37 @@ def parse_cut(text: str, dimension: int) -> tuple[int, float]:
     return AXES.index(match.group(1)), float(match.group(2))
 
 
-def reference_for(data: dict, points: np.ndarray):
-    """The snapshot's case reference at ``points``, or None."""
+def _stored_run(data: dict, dimension: int):
+    """The registry, the stored configuration and the equation of a snapshot's run."""
     from .config import load_config
     from .registry import default_registry
 
     registry = default_registry()
     config = load_config(json.loads(data["attributes"]["config"]), registry=registry)
+    equation = registry.get("equation", config.equation.name)(config.equation.parameters,
+                                                              dimension)
+    return registry, config, equation
+
+
+def reference_for(data: dict, points: np.ndarray):
+    """The snapshot's case reference at ``points``, or None."""
+    registry, config, equation = _stored_run(data, points.shape[1])
     if config.case is None:
         return None
     case = registry.get("case", config.case.name)(config.case.parameters, config.case.dx)
-    equation = registry.get("equation", config.equation.name)(config.equation.parameters,
-                                                              points.shape[1])
     return case.reference(equation, float(data["attributes"]["time"]), points)
+
+
+def default_fields(data: dict) -> list[str]:
+    """What a plot of snapshot ``data`` shows without ``--field``: the plot fields its
+    equation declares (``Equation.plot_fields``, by default the first primitive
+    variable), or the snapshot's first primitive variable when its run cannot be
+    composed here (a plugin of the run not installed)."""
+    try:
+        _, _, equation = _stored_run(data, data["position"].shape[1])
+    except ConfigError:
+        return list(data["attributes"]["primitive_variables"][:1])
+    return list(equation.plot_fields)
 
 
 MARKERS = "os^vD<>px*+"
@@ -135,11 +153,12 @@ def _fill_spacing(figure, markers) -> None:
         image.set_sizes((1.05 * np.sqrt(volumes) * per_unit) ** 2)
 
 
-def snapshot_figure(paths, fields=("rho",), cut: str | None = None,
+def snapshot_figure(paths, fields=None, cut: str | None = None,
                     labels: list[str] | None = None):
     """The figure :func:`plot_snapshots` saves, and the PNG path it defaults to.
 
-    ``paths`` are snapshot files or run directories (their last snapshot). In 1D, or
+    ``paths`` are snapshot files or run directories (their last snapshot); ``fields``
+    primitive variables, by default the first snapshot's :func:`default_fields`. In 1D, or
     with ``cut``, every snapshot is drawn against the free coordinate with its own
     marker and colour and legend label, the first snapshot's case reference once as a
     black line, one panel per field (stacked). In 2D without a cut: a grid of coloured
@@ -154,7 +173,6 @@ def snapshot_figure(paths, fields=("rho",), cut: str | None = None,
 
     if isinstance(paths, (str, Path)):
         paths = [paths]
-    fields = [fields] if isinstance(fields, str) else list(fields or ["rho"])
     if not paths:
         raise ConfigError("no snapshot given")
     if labels is not None and len(labels) != len(paths):
@@ -162,6 +180,7 @@ def snapshot_figure(paths, fields=("rho",), cut: str | None = None,
                           f"snapshot(s): give one per snapshot, in the same order, or none")
     paths = [latest_snapshot(path) for path in paths]
     snapshots = [read_snapshot(path) for path in paths]
+    fields = [fields] if isinstance(fields, str) else list(fields or default_fields(snapshots[0]))
     single = len(paths) == 1
     dimensions = [data["position"].shape[1] for data in snapshots]
     if len(set(dimensions)) > 1:
@@ -258,7 +277,7 @@ def snapshot_figure(paths, fields=("rho",), cut: str | None = None,
     return figure, default
 
 
-def plot_snapshots(paths, fields=("rho",), cut: str | None = None,
+def plot_snapshots(paths, fields=None, cut: str | None = None,
                    output: str | Path | None = None, labels: list[str] | None = None) -> Path:
     """Write the PNG of :func:`snapshot_figure` and return its path.
 
@@ -279,12 +298,13 @@ def plot_snapshots(paths, fields=("rho",), cut: str | None = None,
     return output
 
 
-def plot_snapshot(path: str | Path, field: str = "rho", cut: str | None = None,
+def plot_snapshot(path: str | Path, field: str | None = None, cut: str | None = None,
                   output: str | Path | None = None) -> Path:
-    """Write a PNG of ``field`` and return its path.
+    """Write a PNG of ``field`` (default: the equation's :func:`default_fields`) and
+    return its path.
 
     In 1D, or with ``cut`` (``"y=0"``: the particles within half a particle spacing of
     that line), the field is plotted against the free coordinate together with the
     case's reference solution when it has one; in 2D without a cut, as a coloured map.
     """
-    return plot_snapshots([path], [field], cut, output)
+    return plot_snapshots([path], None if field is None else [field], cut, output)

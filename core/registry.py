@@ -10,7 +10,6 @@ test run.
 from __future__ import annotations
 
 import importlib
-import importlib.metadata
 import os
 from collections.abc import Iterable
 
@@ -63,10 +62,13 @@ class Registry:
     def __init__(self, manager: pluggy.PluginManager):
         self.manager = manager
         self._plugins: dict[str, dict[str, type]] | None = None
+        # (kind, name) -> the pluggy plugin (module or object) whose hook registered it.
+        self._sources: dict[tuple[str, str], object] = {}
 
     def refresh(self) -> None:
         """Forget the collected plugins; the next lookup asks every hook again."""
         self._plugins = None
+        self._sources = {}
 
     def _collect(self) -> dict[str, dict[str, type]]:
         from . import interfaces
@@ -90,6 +92,7 @@ class Registry:
                                         f"{origin[name]} and {source}")
                     plugins[kind][name] = cls
                     origin[name] = source
+                    self._sources[(kind, name)] = impl.plugin
         return plugins
 
     @property
@@ -110,6 +113,21 @@ class Registry:
             valid = ", ".join(self.names(kind)) or "(none registered)"
             raise ConfigError(f"unknown {kind} '{name}'; valid choices: {valid}") from None
 
+    def distribution(self, kind: str, name: str) -> str:
+        """Where the plugin ``name`` of ``kind`` comes from: ``"sphfv"`` for a built-in,
+        the name of the installed distribution (package) whose ``sphfv`` entry point
+        registered it, or, for a plugin module registered in Python
+        (:meth:`register`), ``"registered as NAME"``."""
+        self.get(kind, name)
+        plugin = self._sources[(kind, name)]
+        registered = self.manager.get_name(plugin)
+        if registered in BUILTIN_PLUGINS:
+            return "sphfv"
+        for installed, distribution in self.manager.list_plugin_distinfo():
+            if installed is plugin:
+                return distribution.project_name
+        return f"registered as {registered}"
+
     def register(self, plugin: object, name: str | None = None) -> None:
         """Register a plugin module or object (its hookimpls) and refresh the lookup."""
         self.manager.register(plugin, name)
@@ -121,13 +139,14 @@ class Registry:
 
 
 def _load_entry_points(manager: pluggy.PluginManager, only: Iterable[str] | None) -> None:
-    allowed = None if only is None else set(only)
-    for entry_point in importlib.metadata.entry_points(group=hookspecs.PROJECT):
-        if allowed is not None and entry_point.name not in allowed:
-            continue
-        if manager.get_plugin(entry_point.name) is not None:
-            continue
-        manager.register(entry_point.load(), name=entry_point.name)
+    # Through pluggy, which remembers each entry point's distribution
+    # (manager.list_plugin_distinfo(), Registry.distribution); an entry point whose
+    # name is already registered is skipped.
+    if only is None:
+        manager.load_setuptools_entrypoints(hookspecs.PROJECT)
+        return
+    for name in dict.fromkeys(only):
+        manager.load_setuptools_entrypoints(hookspecs.PROJECT, name)
 
 
 def create_registry(load_entry_points: bool = True) -> Registry:

@@ -115,6 +115,11 @@ class Euler(Equation):
         return ("rho", "p")
 
     @property
+    def convergence_fields(self):
+        # The paper's Tables 3-4 report density and velocity.
+        return ("rho", "vx")
+
+    @property
     def params(self):
         return np.array([self.parameters.gamma])
 

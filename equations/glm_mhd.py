@@ -209,6 +209,11 @@ class GLMMHD(Equation):
         return ("rho", "p")
 
     @property
+    def convergence_fields(self):
+        # Density and velocity, as for the Euler and Tait equations.
+        return ("rho", "vx")
+
+    @property
     def magnetic_factor(self) -> float:
         """f: 1 in Heaviside-Lorentz units, 1/(4 pi) in Gaussian units."""
         return 1.0 if self.parameters.units == "heaviside-lorentz" else 1.0 / (4.0 * math.pi)

@@ -108,6 +108,11 @@ class Tait(Equation):
         return ("rho",)
 
     @property
+    def convergence_fields(self):
+        # The paper's Tables 3-4 report density and velocity.
+        return ("rho", "vx")
+
+    @property
     def params(self):
         return np.array([self.parameters.c0, self.parameters.rho0])
 

@@ -20,6 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from ..core.errors import ConfigError
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Snapshot, Writer
 
@@ -139,15 +140,32 @@ class HDF5(Writer):
         return str(path)
 
 
+#: What every snapshot file holds (write_snapshot_file), besides the group
+#: ``primitive``; read_snapshot refuses a file without them.
+ARRAYS = ("position", "volume", "conserved", "id")
+ATTRIBUTES = ("time", "step", "index", "variables", "primitive_variables", "config")
+
+
 def read_snapshot(path: str | Path) -> dict:
-    """The arrays and attributes of a snapshot file, as a dict of numpy arrays/values."""
-    with h5py.File(path, "r") as f:
-        data = {key: f[key][()] for key in ("position", "volume", "conserved", "id")}
-        data["primitive"] = {name: f["primitive"][name][()] for name in f["primitive"]}
-        data["derived"] = ({name: f["derived"][name][()] for name in f["derived"]}
-                           if "derived" in f else {})
-        data["attributes"] = {key: (value.decode() if isinstance(value, bytes) else value)
-                              for key, value in f.attrs.items()}
+    """The arrays and attributes of a snapshot file, as a dict of numpy arrays/values.
+    A file that is not HDF5, or lacks what a snapshot holds, is a ConfigError."""
+    try:
+        with h5py.File(path, "r") as f:
+            missing = [key for key in (*ARRAYS, "primitive") if key not in f]
+            missing += [f"attribute {key}" for key in ATTRIBUTES if key not in f.attrs]
+            if missing:
+                raise ConfigError(f"{str(path)!r} is not an sphfv snapshot: no "
+                                  f"{', '.join(missing)}")
+            data = {key: f[key][()] for key in ARRAYS}
+            data["primitive"] = {name: f["primitive"][name][()] for name in f["primitive"]}
+            data["derived"] = ({name: f["derived"][name][()] for name in f["derived"]}
+                               if "derived" in f else {})
+            data["attributes"] = {key: (value.decode() if isinstance(value, bytes) else value)
+                                  for key, value in f.attrs.items()}
+    except OSError as error:
+        # h5py's message for a file that is not HDF5: "Unable to synchronously open
+        # file (file signature not found)".
+        raise ConfigError(f"{str(path)!r} is not a readable HDF5 snapshot: {error}") from None
     for key in ("variables", "primitive_variables"):
         data["attributes"][key] = [str(v) for v in np.atleast_1d(data["attributes"][key])]
     return data
