@@ -10,8 +10,9 @@ process (the key holds the object's address), so it would be compiled again each
 So the specialisation is by source. ``specialise(template, bindings, constants)``
 copies the template's text to a file in the cache directory whose name is a hash of
 everything that decides the machine code (the template, the source files of every
-function bound, the constants, numba's and Python's versions), imports it, binds the
-names, and lets numba's own ``cache=True`` serve every later process from that file.
+function bound and of the compiled helpers they and the template call, the constants,
+numba's and Python's versions; below), imports it, binds the names, and lets numba's
+own ``cache=True`` serve every later process from that file.
 Plugin functions are inlined (``inline='always'``) into the loop, together with the
 compiled helpers they call, so that no call boundary is left in a hot loop. Everything
 is compiled with ``error_model='numpy'``: with Python's error model every division
@@ -20,13 +21,26 @@ the reference counting of array arguments (measured: the Rusanov flux took 164 n
 instead of 20 ns per call). A division by zero gives inf or NaN instead, which the
 admissibility check after every step reports.
 
+The hash covers every file whose code ends up in the machine code, because numba's own
+index keys only on the generated file (its timestamp and size) and would load stale
+code after an edit anywhere else: the template; the files of the bound functions and
+of every compiled helper they call, recursively (``Dispatcher``, ``@intrinsic``,
+``@vectorize``, also as ``module.helper`` or through a closure); the files of the
+compiled helpers the template calls from other modules, recursively (for example
+``core/scratch.py``, which ``core/pairs.py`` imports); and the values of the constant
+globals all of these read (numba freezes them). A file that no compiled code of a
+combination reaches is not in its hash: editing ``equations/tait.py`` leaves the Euler
+combinations cached. Not seen: the implementation of an ``@overload`` in another file
+than the function it overloads, and anything a plain Python function computes at import.
+Each file is hashed once per process, when a specialisation first needs it.
+
 The cache directory is ``$SPHFV_CACHE_DIR``, else ``$XDG_CACHE_HOME/sphfv``, else
-``~/.cache/sphfv``. A plugin's source files are part of the hash; a change in a file it
-imports helpers from that is not itself bound is, as with numba's own cache, not seen.
+``~/.cache/sphfv``.
 """
 
 from __future__ import annotations
 
+import enum
 import hashlib
 import importlib.util
 import marshal
@@ -40,8 +54,17 @@ from typing import Any
 import numba
 import numpy as np
 from numba.core.dispatcher import Dispatcher
+from numba.core.extending import _Intrinsic
 
 _modules: dict[str, types.ModuleType] = {}
+# Per process: a file's hash (the first one read stands for the code imported), the
+# tokens of what a function's or a template's compiled code depends on.
+_file_hashes: dict[str, str] = {}
+_dependencies: dict[tuple, frozenset[str]] = {}
+# Tokens that are not file paths.
+_TOKENS = ("code:", "constant:", "function:", "global:")
+# Packages whose code numba's version stands for (overloads of numpy live in numba).
+_COVERED = {"numba", "numpy", "llvmlite"}
 
 
 def cache_directory() -> Path:
@@ -114,6 +137,11 @@ def namespace(name: str, functions: dict[str, Any], **bound: Any) -> Namespace:
         else:
             sources.add(f"constant:{key}={_token(other)}")
     compiled = {key: _inline_copy(fn, dict(bound), memo, sources) for key, fn in functions.items()}
+    # What the inlined code calls or reads besides the bound names: compiled helpers
+    # it does not inline (intrinsics, ``module.helper``), their files, frozen globals.
+    skip = frozenset(bound)
+    for fn in functions.values():
+        sources |= function_dependencies(_python_function(fn), skip)
     # Which function is bound under which name decides the code as much as the source
     # files do: two namespaces over one file must not share a cache entry.
     for key, fn in functions.items():
@@ -122,18 +150,139 @@ def namespace(name: str, functions: dict[str, Any], **bound: Any) -> Namespace:
     return Namespace(name, compiled, sources)
 
 
-def _digest(template: types.ModuleType, bindings: dict[str, Any], constants: dict[str, Any],
-            key: tuple) -> str:
-    parts = [numba.__version__, sys.version, Path(template.__file__).read_text()]
+def _compiled_python(value: Any) -> types.FunctionType | None:
+    """The Python function behind something compiled code can call, else None."""
+    if isinstance(value, Dispatcher):
+        return value.py_func
+    if isinstance(value, _Intrinsic):
+        return value._defn
+    dispatcher = getattr(value, "_dispatcher", None)      # @vectorize (DUFunc)
+    return dispatcher.py_func if isinstance(dispatcher, Dispatcher) else None
+
+
+def _frozen(value: Any) -> bool:
+    """Whether numba freezes ``value`` as a constant, with a repr stable across processes."""
+    if isinstance(value, tuple):
+        return all(_frozen(item) for item in value)
+    return value is None or isinstance(value, (bool, int, float, complex, str, bytes,
+                                               np.generic, np.ndarray, enum.Enum))
+
+
+def _global_names(code: types.CodeType) -> set[str]:
+    """The global and attribute names a code object and the code nested in it read."""
+    names = set(code.co_names)
+    for constant in code.co_consts:
+        if isinstance(constant, types.CodeType):
+            names |= _global_names(constant)
+    return names
+
+
+def _filled(cell) -> bool:
+    try:
+        cell.cell_contents
+    except ValueError:
+        return False
+    return True
+
+
+def _walk(python: types.FunctionType, skip: frozenset, seen: set, tokens: set) -> None:
+    """Add to ``tokens`` the file of ``python`` and what its compiled code reaches from
+    its globals and closure (names in ``skip`` are bound elsewhere)."""
+    if python.__code__ in seen:
+        return
+    seen.add(python.__code__)
+    tokens.add(_source_token(python.__code__))
+    names = _global_names(python.__code__)
+    values = [(name, python.__globals__[name]) for name in sorted(names - skip)
+              if name in python.__globals__]
+    cells = zip(python.__code__.co_freevars, python.__closure__ or ())
+    values += [(name, cell.cell_contents) for name, cell in cells
+               if name not in skip and _filled(cell)]
+    modules: set[int] = set()
+    for name, value in values:                      # grows by the modules' attributes
+        if isinstance(value, types.ModuleType):     # module.helper, module.CONSTANT
+            if id(value) not in modules:
+                modules.add(id(value))
+                values += [(f"{name}.{attribute}", getattr(value, attribute))
+                           for attribute in sorted(names) if hasattr(value, attribute)]
+            continue
+        helper = _compiled_python(value)
+        if helper is not None:
+            _walk(helper, skip, seen, tokens)
+        elif isinstance(value, types.FunctionType):
+            # Compiled code calls a plain function only through an @overload, most
+            # often written beside it.
+            if value.__module__.partition(".")[0] not in _COVERED:
+                tokens.add(_source_token(value.__code__))
+        elif _frozen(value):
+            tokens.add(f"global:{python.__module__}.{name}={_token(value)}")
+
+
+def function_dependencies(python: types.FunctionType, skip: frozenset = frozenset()
+                          ) -> frozenset[str]:
+    """Tokens of what the compiled code of ``python`` depends on: its file, the files of
+    the compiled helpers it calls, recursively, and the constant globals they read."""
+    key = (python, skip)
+    if key not in _dependencies:
+        tokens: set[str] = set()
+        _walk(python, skip, set(), tokens)
+        _dependencies[key] = frozenset(tokens)
+    return _dependencies[key]
+
+
+def template_dependencies(template: types.ModuleType) -> frozenset[str]:
+    """Tokens of what a template's compiled code depends on besides its own text: every
+    compiled function among its globals (its own and those it imports) walked as in
+    ``function_dependencies``, and its constant globals."""
+    key = (template.__name__, template.__file__)
+    if key not in _dependencies:
+        tokens: set[str] = set()
+        seen: set = set()
+        for name, value in sorted(vars(template).items()):
+            if name.startswith("__"):
+                continue
+            python = _compiled_python(value)
+            if python is not None:
+                _walk(python, frozenset(), seen, tokens)
+            elif _frozen(value):
+                tokens.add(f"global:{template.__name__}.{name}={_token(value)}")
+        _dependencies[key] = frozenset(tokens)
+    return _dependencies[key]
+
+
+def _file_hash(path: str) -> str:
+    if path not in _file_hashes:
+        _file_hashes[path] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return _file_hashes[path]
+
+
+def _token_parts(tokens) -> list[str]:
+    parts = []
+    for token in sorted(tokens):
+        parts.append(token)
+        if not token.startswith(_TOKENS):
+            parts.append(_file_hash(token))
+    return parts
+
+
+def _digest(template: types.ModuleType, source: str, bindings: dict[str, Any],
+            constants: dict[str, Any], key: tuple) -> str:
+    parts = [numba.__version__, sys.version, source]
+    parts += _token_parts(template_dependencies(template) - {template.__file__})
     for name in sorted(bindings):
         parts.append(name)
-        for source in sorted(bindings[name].__sources__):
-            parts.append(source)
-            if not source.startswith(("code:", "constant:", "function:")):
-                parts.append(hashlib.sha256(Path(source).read_bytes()).hexdigest())
+        parts += _token_parts(bindings[name].__sources__)
     parts += [f"{name}={_token(constants[name])}" for name in sorted(constants)]
     parts.append(repr(key))
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()[:20]
+
+
+def key_files(template: types.ModuleType, bindings: dict[str, Namespace]) -> frozenset[str]:
+    """The source files whose text is in the key of ``template`` specialised for
+    ``bindings`` (an edit of any of them, and of no other, gives a new key)."""
+    tokens = template_dependencies(template).union(
+        *(namespace.__sources__ for namespace in bindings.values()))
+    return frozenset({template.__file__} | {t for t in tokens if not t.startswith(_TOKENS)})
 
 
 def _token(value: Any) -> str:
@@ -161,12 +310,13 @@ def specialise(template: types.ModuleType, bindings: dict[str, Namespace],
     compiles it (or loads it from the disk cache). Memoised within the process.
     """
     constants = dict(constants or {})
-    digest = _digest(template, bindings, constants, key)
+    # Read once: the text hashed is the text copied.
+    source = Path(template.__file__).read_text()
+    digest = _digest(template, source, bindings, constants, key)
     stem = template.__name__.rsplit(".", 1)[-1]
     module_name = f"sphfv_specialised.{stem}_{digest}"
     if module_name in _modules:
         return _modules[module_name]
-    source = Path(template.__file__).read_text()
     header = (f"# Generated by sphfv.core.specialise from {template.__name__}; do not edit.\n"
               f"# bindings: {sorted(bindings)}; constants: {sorted(constants)}\n")
     path = cache_directory() / "specialised" / f"{stem}_{digest}.py"
@@ -177,5 +327,6 @@ def specialise(template: types.ModuleType, bindings: dict[str, Namespace],
     spec.loader.exec_module(module)
     for name, value in {**bindings, **constants}.items():
         setattr(module, name, value)
+    module.__key_files__ = key_files(template, bindings)
     _modules[module_name] = module
     return module
