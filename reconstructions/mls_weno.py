@@ -61,13 +61,17 @@ def _evaluate(fields, own, coefficients, i, x, y, out):
 
 
 @njit(cache=True, inline="always")
-def keep_within_bounds(fields, i, bounds, own_q, own_w, q_out, w_out):
+def keep_within_bounds(fields, i, bounds, positive, own_q, own_w, q_out, w_out):
     """Replace the state ``q_out, w_out`` by particle i's own (``fields[i, own_q:]``,
-    ``fields[i, own_w:]``) unless each positive primitive ``POSITIVE[m]`` is positive and
-    within ``[fields[i, bounds + 2m], fields[i, bounds + 2m + 1]]``."""
+    ``fields[i, own_w:]``) unless each positive primitive ``positive[m]`` is positive and
+    within ``[fields[i, bounds + 2m], fields[i, bounds + 2m + 1]]``.
+
+    ``positive`` is the caller's tuple of indices (its bound ``POSITIVE``): this helper
+    reads no constant of its own module, whose ``POSITIVE`` is a placeholder, because
+    other templates call it (the ADER predictor's ``predicted_midpoint_state``)."""
     admissible = True
-    for m in range(len(POSITIVE)):
-        value = w_out[POSITIVE[m]]
+    for m in range(len(positive)):
+        value = w_out[positive[m]]
         lower = fields[i, bounds + 2 * m]
         upper = fields[i, bounds + 2 * m + 1]
         # Bitwise, not short-circuit: with 'and' numba kept the reference counting of
@@ -98,7 +102,7 @@ def mls_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out
     else:
         _evaluate(fields, own_q, coefficients, i, x, y, q_out)
         equation.cons2prim(q_out, params, w_out)
-    keep_within_bounds(fields, i, bounds, own_q, own_w, q_out, w_out)
+    keep_within_bounds(fields, i, bounds, POSITIVE, own_q, own_w, q_out, w_out)
 
 
 class MLSWENO(Reconstruction):

@@ -93,7 +93,7 @@ def predicted_midpoint_state(fields, column, i, normal, distance, params, q_out,
     z = scale * normal[2] if DIM > 2 else 0.0
     monomial_sum(fields, i, coefficients, x, y, z, q_out)
     equation.cons2prim(q_out, params, w_out)
-    keep_within_bounds(fields, i, bounds, own_q, own_w, q_out, w_out)
+    keep_within_bounds(fields, i, bounds, POSITIVE, own_q, own_w, q_out, w_out)
 
 
 @njit(cache=True, inline="always")

@@ -268,3 +268,63 @@ def test_ader_blast_wave_ep1_is_as_accurate_as_rk3_and_better_than_first_order(t
         errors[label] = error_norms(simulation.primitives(state)[:, 0], exact["rho"])["L1"]
     assert errors["ader"] <= 1.1 * errors["rk3"], errors
     assert errors["ader"] <= 0.8 * errors["vbm"], errors
+
+
+def test_ader_midpoint_states_keep_every_positive_primitive_within_its_bounds(tmp_path):
+    """A predicted midpoint state whose pressure (Euler's second positive primitive) is
+    outside the particle's admissible range, or whose density is, is replaced by the
+    particle's own state at t^n (the a-posteriori order reduction); one within both
+    ranges is kept. Checked on the specialised predictor's ``predicted_midpoint_state``
+    and in the pair loop of the ADER step (through its right-hand side). The helper
+    that decides, ``keep_within_bounds`` of mls_weno, takes the positive primitives from
+    its caller: it used to read mls_weno's placeholder ``POSITIVE = (0,)``, so the
+    specialised predictor module's function checked the density only (the pair loop's
+    inline copy, which ``_inline_copy`` rebinds, checked both)."""
+    simulation = Simulation.from_config({
+        "case": {"name": "sod", "dx": 0.01}, "reconstruction": {"name": "mls-weno"},
+        "integrator": {"name": "ader"},
+        "output": {"directory": str(tmp_path), "progress": False}})
+    _, predictor, predicted_scheme, loops = simulation.integrator._bound
+    equation = simulation.equation
+    nvar, nprim, params = equation.nvar, equation.nprim, equation.params
+    assert [equation.primitive_variables[k] for k in predictor.positive] == ["rho", "p"]
+    state = simulation.state
+    own_w = simulation.primitives(state)
+    n, spatial = state.size, (predictor.order + 1) ** state.dimension
+
+    def rows(factors):
+        """Predictor data: range [0.5, 2] x own value for density and pressure, and a
+        constant predictor, the own primitives times ``factors`` (rho, vx, p)."""
+        out = np.zeros((n, predictor.columns(equation)))
+        out[:, 0] = 0.01
+        out[:, 1:1 + nvar] = state.conserved
+        out[:, 1 + nvar:1 + nvar + nprim] = own_w
+        bounds = 1 + nvar + nprim
+        for m, k in enumerate(predictor.positive):
+            out[:, bounds + 2 * m] = 0.5 * own_w[:, k]
+            out[:, bounds + 2 * m + 1] = 2.0 * own_w[:, k]
+        first = bounds + 2 * len(predictor.positive)
+        q = np.empty(nvar)
+        for i in range(n):
+            equation.prim2cons(own_w[i] * np.asarray(factors), params, q)
+            out[i, first:first + nvar * spatial:spatial] = q
+        return out
+
+    normal, q_out, w_out = np.ones(1), np.empty(nvar), np.empty(nprim)
+
+    def midpoint(data):
+        loops.predicted_midpoint_state(data, 0, 0, normal, 0.005, params, q_out, w_out)
+        return w_out.copy()
+
+    def rate(data):
+        predictor.rows = data
+        return predicted_scheme.rhs(state).extensive
+
+    own_rate = rate(rows((1.0, 1.0, 1.0)))
+    for factors in [(1.0, 1.0, 3.0), (1.0, 1.0, 0.3), (3.0, 1.0, 1.0)]:
+        data = rows(factors)
+        assert np.array_equal(midpoint(data), own_w[0]), factors
+        assert np.array_equal(rate(data), own_rate), factors
+    admissible = rows((1.0, 1.0, 1.5))
+    assert midpoint(admissible)[2] == pytest.approx(1.5 * own_w[0, 2])
+    assert not np.allclose(rate(admissible), own_rate)
