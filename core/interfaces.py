@@ -335,6 +335,17 @@ class Scheme(Plugin):
         start of every step), or None to keep the order."""
         return None
 
+    def initial_volumes(self, state: "ParticleState") -> None:
+        """Set ``state.volumes`` (N,) of a new run, keeping the conserved variables per
+        unit volume ``state.conserved`` (N, nvar), for a scheme whose volumes are a
+        function of the particle set; nothing by default (the case's volumes)."""
+
+    def update_volumes(self, state: "ParticleState", keep_extensive: bool = True) -> None:
+        """Set ``state.volumes`` (N,) for a scheme whose volumes are a function of the
+        particle set rather than evolved by dV/dt, keeping ``V_i q_i`` (or ``q_i`` with
+        ``keep_extensive=False``); the integrators call it on every state they build.
+        Nothing by default (the volumes are evolved)."""
+
 
 @dataclass(frozen=True)
 class Domain:

@@ -69,6 +69,8 @@ class Simulation:
             dimension=dimension)
         self.integrator.prepare(self.scheme)
         self.particle_kernels = ParticleKernels(self.equation)
+        if state.step == 0:
+            self.scheme.initial_volumes(state)
         self.state = state
         self.snapshot_index = snapshot_index
         every = config.output.every

@@ -241,8 +241,10 @@ class ADER(TimeIntegrator):
         half = ParticleState(state.positions + 0.5 * dt * velocity,
                              state.volumes * np.exp(0.5 * dt * moving * divergence), centre,
                              state.ids, state.time + 0.5 * dt, state.step)
+        scheme.update_volumes(half, keep_extensive=False)
         rate = predicted_scheme.rhs(half)
         new = combine(0.0, state, 1.0, state, dt, rate)
+        scheme.update_volumes(new)
         new.time, new.step = state.time + dt, state.step + 1
         self.statistics.record(iterations, status, {
             "reconstruction": reconstructed - start, "predictor": predicted - reconstructed,

@@ -16,6 +16,7 @@ class ForwardEuler(TimeIntegrator):
         rate = scheme.rhs(state)
         dt = choose_dt(state, rate.signal_speed)
         new = combine(0.0, state, 1.0, state, dt, rate)
+        scheme.update_volumes(new)
         new.time, new.step = state.time + dt, state.step + 1
         return new, dt
 
@@ -33,8 +34,11 @@ class TVDRungeKutta3(TimeIntegrator):
         rate = scheme.rhs(state)
         dt = choose_dt(state, rate.signal_speed)
         first = combine(0.0, state, 1.0, state, dt, rate)
+        scheme.update_volumes(first)
         second = combine(0.75, state, 0.25, first, dt, scheme.rhs(first))
+        scheme.update_volumes(second)
         new = combine(1.0 / 3.0, state, 2.0 / 3.0, second, dt, scheme.rhs(second))
+        scheme.update_volumes(new)
         new.time, new.step = state.time + dt, state.step + 1
         return new, dt
 

@@ -34,6 +34,7 @@ from numba import njit
 from pydantic import Field, model_validator
 
 from ...core import pairs
+from ...core.errors import ConfigError
 from ...core.geometry import Closure
 from ...core.hookspecs import hookimpl
 from ...core.interfaces import PairContext, PluginParameters, Reconstruction, Scheme
@@ -47,22 +48,44 @@ equation = riemann = reconstruction = kernel = None  # bound per specialisation
 HAS_SOURCE = False  # bound per specialisation: the equation has a source term
 CONSISTENT = True  # bound per specialisation: the form of the scheme (chi = 1)
 CLOSED = False  # bound per specialisation: the closed geometry's corrected areas
-# Bound per specialisation: how the particles move (their velocity w_i).
+# How the particles move (their velocity w_i): a run-time setting of the flux pass
+# (settings[0]), not a compile-time constant, so that the three motions share one
+# compiled loop.
 LAGRANGIAN, EULERIAN, SHIFTED = 0, 1, 2
-MOTION = LAGRANGIAN
 # Bound per specialisation: the reconstruction's time quadrature of the pair flux
 # (weights, and the column offset of each time node's data); one node for all but ADER.
 TIME_WEIGHTS = (1.0,)
 TIME_STRIDE = 0
 
+# Free edges of the closed geometry: a particle is on one when one of the cones of
+# half-angle 45 degrees around the directions of {-1, 0, 1}^d (2 in 1D, 8 in 2D, 26 in
+# 3D) holds none of its kernel neighbours; bound per specialisation (CONES = 0: no
+# free edges).
+CONES = 0
+CONE_AXES = np.zeros((0, 1))
+CONE_COSINE = np.cos(np.pi / 4.0)
+
+
+def cone_axes(dimension: int) -> np.ndarray:
+    """The unit vectors along the non-zero directions of {-1, 0, 1}^d, (3^d - 1, d)."""
+    axes = np.array([v for v in np.ndindex(*(3,) * dimension) if any(c != 1 for c in v)],
+                    float) - 1.0
+    return axes / np.linalg.norm(axes, axis=1)[:, None]
+
+
+# The initial recomputed volumes: the fixed point of V = 1 / sum_j W(r_ij, h_ij(V)).
+VOLUME_TOLERANCE = 1e-14
+VOLUME_ITERATIONS = 100
+
 # Columns of the fields array: the volume, then (bound per specialisation) the closed
 # geometry's correction lambda_i (d columns) and its free-edge mark (1 on a free edge,
-# else 0), the shifting velocity (d columns), and the reconstruction's data.
+# else 0), the reconstruction's data, and for shifted motion the shifting velocity
+# (d columns, last: the other columns do not depend on the motion).
 VOLUME = 0
 CORRECTION = 1
 EDGE = 1
-SHIFT = 1
 RECONSTRUCTION = 1
+SHIFT = 1
 
 
 @njit(cache=True)
@@ -90,8 +113,9 @@ def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minu
     else:
         weight_i = 2.0 * volume_j * grad_w
         weight_j = -2.0 * volume_i * grad_w
+    motion = settings[0]
     shifting = 0.0
-    if MOTION == SHIFTED:
+    if motion == SHIFTED:
         for a in range(d):
             shifting += 0.5 * (fields[i, SHIFT + a] + fields[j, SHIFT + a]) * direction[a]
     speed = 0.0
@@ -104,7 +128,7 @@ def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minu
         # The interface moves with the mean of the two particles' velocities w: the
         # reconstructed fluid velocities (eq. 9), plus the shifting velocities.
         frame = 0.0
-        if MOTION != EULERIAN:
+        if motion != EULERIAN:
             equation.velocity(q_minus, w_minus, params, scratch_minus)
             equation.velocity(q_plus, w_plus, params, scratch_plus)
             for a in range(d):
@@ -136,13 +160,14 @@ def vila_particle(conserved, fields, settings, params, i, accumulated, q, w, vel
     for v in range(nvar):
         q[v] = conserved[i, v]
     equation.cons2prim(q, params, w)
-    if MOTION == EULERIAN:
+    motion = settings[0]
+    if motion == EULERIAN:
         for a in range(d):
             velocity[a] = 0.0
     else:
         equation.velocity(q, w, params, velocity)
     for a in range(d):
-        if MOTION == SHIFTED:
+        if motion == SHIFTED:
             velocity[a] += fields[i, SHIFT + a]
         dpositions[i, a] = velocity[a]
         gradient_sum[a] = accumulated[nvar + 1 + a]
@@ -170,23 +195,47 @@ def vila_particle(conserved, fields, settings, params, i, accumulated, q, w, vel
 
 
 @njit(cache=True)
+def _repulsion(coefficient, r, spacing, h):
+    """``1 + R (W(r) / W(dp))^4``: Lind et al.'s (2012) close-pair factor with
+    Monaghan's (2000) exponent; pairs closer than the particle spacing dp push apart
+    more than the plain gradient of C would (1 where W(dp) = 0)."""
+    reference = kernel.shape(spacing / h)
+    if reference <= 0.0:
+        return 1.0
+    return 1.0 + coefficient * (kernel.shape(r / h) / reference) ** 4
+
+
+@njit(cache=True)
 def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus,
                   q_plus, w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
     """The kernel areas' sums per unit volume: ``sum_j 2 V_j grad_i W_ij`` (d),
-    ``sum_j 2 V_j |grad_i W_ij|`` and the kernel sum ``sum_j V_j W_ij``
-    (fields: volume, smoothing length; settings: kappa)."""
+    ``sum_j 2 V_j |grad_i W_ij|``, the kernel sum ``sum_j V_j W_ij`` and the shifting
+    gradient ``sum_j V_j (1 + R (W_ij / W(dp_i))^4) grad_i W_ij`` (d), ``dp_i = V_i^(1/d)``
+    (fields: volume, smoothing length; settings: kappa, shifting coefficient, the kernel
+    sum below which shifting is off, R)."""
     d = normal.shape[0]
     volume_i = fields[i, VOLUME]
     volume_j = fields[j, VOLUME]
+    hij = 0.5 * (fields[i, 1] + fields[j, 1])
+    value = settings[0] * kernel.shape(r / hij) / hij ** d
+    repulsion_i = _repulsion(settings[3], r, volume_i ** (1.0 / d), hij)
+    repulsion_j = _repulsion(settings[3], r, volume_j ** (1.0 / d), hij)
     for a in range(d):
         out_i[a] = 2.0 * volume_j * grad_w * normal[a]
         out_j[a] = -2.0 * volume_i * grad_w * normal[a]
+        out_i[d + 2 + a] = repulsion_i * volume_j * grad_w * normal[a]
+        out_j[d + 2 + a] = -repulsion_j * volume_i * grad_w * normal[a]
     out_i[d] = 2.0 * volume_j * grad_w
     out_j[d] = 2.0 * volume_i * grad_w
-    hij = 0.5 * (fields[i, 1] + fields[j, 1])
-    value = settings[0] * kernel.shape(r / hij) / hij ** d
     out_i[d + 1] = volume_j * value
     out_j[d + 1] = volume_i * value
+    # normal points from i to j: j lies in i's cone k, i in j's cone k with -normal.
+    for k in range(CONES):
+        cosine = 0.0
+        for a in range(d):
+            cosine += normal[a] * CONE_AXES[k, a]
+        out_i[2 * d + 2 + k] = 1.0 if cosine >= CONE_COSINE else 0.0
+        out_j[2 * d + 2 + k] = 1.0 if -cosine >= CONE_COSINE else 0.0
     return 0.0
 
 
@@ -194,9 +243,10 @@ def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_
 def geometry_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
                       flux, source, gradient_sum, closure, area, shift):
     """Per particle: ``closure[i] = sum_j A_ij / V_i`` (d), ``area[i] = sum_j |A_ij| / V_i``,
-    the shifting velocity ``shift[i, :d]`` and the kernel sum ``shift[i, d]``
-    = ``C_i = sum_j V_j W_ij`` (itself included; settings: kappa, shifting coefficient,
-    the kernel sum below which shifting is off)."""
+    the shifting velocity ``shift[i, :d]``, the kernel sum ``shift[i, d]``
+    = ``C_i = sum_j V_j W_ij`` (itself included) and ``shift[i, d + 1]`` = 1 where one of
+    the CONES cones around i holds no neighbour (a free edge), else 0 (settings as
+    ``geometry_pair``'s)."""
     nvar = q.shape[0]
     d = gradient_sum.shape[0]
     for a in range(d):
@@ -212,15 +262,20 @@ def geometry_particle(conserved, fields, settings, params, i, accumulated, q, w,
     h = fields[i, 1]
     concentration = (accumulated[d + 1]
                      + fields[i, VOLUME] * settings[0] * kernel.shape(0.0) / h ** d)
-    # Shifting (Lind et al. 2012, as a velocity): w_i - v_i = -beta h_i |v_i| grad C_i
-    # with grad C_i = sum_j V_j grad W_ij, off where the kernel support is truncated
-    # (a free edge), where it would push the edge particles out.
+    # Shifting (Lind et al. 2012, as a velocity): w_i - v_i = -beta h_i |v_i| grad C_i,
+    # off where the kernel support is truncated (a free edge), where it would push the
+    # edge particles out.
     factor = 0.0
     if concentration >= settings[2]:
-        factor = -0.5 * settings[1] * h * np.sqrt(magnitude)
+        factor = -settings[1] * h * np.sqrt(magnitude)
     for a in range(d):
-        shift[i, a] = factor * accumulated[a]
+        shift[i, a] = factor * accumulated[d + 2 + a]
     shift[i, d] = concentration
+    empty = 0.0
+    for k in range(CONES):
+        if accumulated[2 * d + 2 + k] == 0.0:
+            empty = 1.0
+    shift[i, d + 1] = empty
 
 
 @njit(cache=True)
@@ -258,6 +313,26 @@ def quality_particle(conserved, fields, settings, params, i, accumulated, q, w, 
         for b in range(d):
             reproduction[i, a * d + b] = accumulated[d + a * d + b]
     area[i] = accumulated[d + d * d]
+
+
+@njit(cache=True)
+def volume_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus, q_plus,
+                w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
+    """The kernel sum ``sum_j W(r_ij, h_ij)`` over the neighbours (fields: volume,
+    smoothing length; settings: kappa)."""
+    hij = 0.5 * (fields[i, 1] + fields[j, 1])
+    value = settings[0] * kernel.shape(r / hij) / hij ** normal.shape[0]
+    out_i[0] = value
+    out_j[0] = value
+    return 0.0
+
+
+@njit(cache=True)
+def volume_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
+                    flux, source, gradient_sum, dpositions, volumes, dextensive):
+    """``volumes[i] = 1 / sum_j W(r_ij, h_ij)``, the particle itself included."""
+    h = fields[i, 1]
+    volumes[i] = 1.0 / (accumulated[0] + settings[0] * kernel.shape(0.0) / h ** gradient_sum.shape[0])
 
 
 @njit(cache=True)
@@ -299,19 +374,22 @@ class Vila(Scheme):
                                       "(eulerian), or the fluid's plus a shifting velocity "
                                       "that keeps the particle set regular (shifted)")
         shifting: float = Field(2.0, gt=0.0, description="shifted motion: w_i = v_i - shifting "
-                                "h_i |v_i| grad C_i, C_i = sum_j V_j W_ij")
+                                "h_i |v_i| grad C_i")
+        shifting_repulsion: float = Field(0.2, ge=0.0, description="shifted motion: R of "
+                                          "Lind et al.'s close-pair term, grad C_i = sum_j V_j "
+                                          "(1 + R (W_ij / W(dp_i))^4) grad W_ij, dp_i = V_i^(1/d)")
         free_surface: float = Field(0.9, gt=0.0, lt=1.0, description="shifted motion: no "
                                     "shifting where the kernel sum C_i is below this (a "
                                     "support truncated by a free edge)")
-        free_edge: float = Field(0.8, gt=0.0, lt=1.0, description="closed geometry with an "
-                                 "axis that is not periodic: the particles whose kernel sum "
-                                 "C_i is below this, and their pair neighbours, are on a free "
-                                 "edge: not closed, their residual area is their boundary face")
         closure_tolerance: float = Field(
             1e-13, gt=0.0, lt=1e-3, description="closed geometry: largest |sum_j A_ij| "
                                                "allowed, relative to the largest sum_j |A_ij|")
         closure_iterations: int = Field(20000, ge=1, description="closed geometry: conjugate "
                                         "gradient iterations at most per solve")
+        volume: Literal["evolved", "recomputed"] = Field(
+            "evolved", description="evolved: V_i by dV/dt (eq. 3); recomputed: V_i = 1 / "
+                                   "sum_j W(r_ij, h_ij) from the particle set after every "
+                                   "stage, V_i q_i carried over (positive by construction)")
         sigma: float = Field(2.0, gt=0.0, description="h_i = sigma V_i^(1/d)")
 
         @model_validator(mode="after")
@@ -339,9 +417,8 @@ class Vila(Scheme):
         consistent = not self.closed and parameters.form != "conservative"
         self.correction_column = 1
         self.edge_column = self.correction_column + dimension
-        self.shift_column = self.correction_column + (dimension + 1 if self.closed else 0)
-        self.reconstruction_column = self.shift_column + (
-            dimension if self.motion == SHIFTED else 0)
+        self.reconstruction_column = self.correction_column + (dimension + 1 if self.closed else 0)
+        self.shift_column = self.reconstruction_column + reconstruction.columns(equation)
         equation_ns = namespace("equation", equation.compiled_functions())
         kernel_ns = namespace("kernel", kernel.compiled_functions())
         # The compiled components of the run, also what the ADER integrator binds its
@@ -356,21 +433,24 @@ class Vila(Scheme):
         interaction = namespace("interaction", {"pair": vila_pair, "particle": vila_particle},
                                 TIME_WEIGHTS=time_weights, TIME_STRIDE=time_stride,
                                 HAS_SOURCE=equation.has_source, CONSISTENT=consistent,
-                                CLOSED=self.closed, MOTION=self.motion,
-                                CORRECTION=self.correction_column, EDGE=self.edge_column,
-                                SHIFT=self.shift_column,
+                                CLOSED=self.closed, CORRECTION=self.correction_column,
+                                EDGE=self.edge_column, SHIFT=self.shift_column,
                                 RECONSTRUCTION=self.reconstruction_column, **self.namespaces)
         self.nacc = equation.nvar + 1 + dimension
         self.loops = self._pair_loops(interaction, self.nacc)
         self._geometry_loops = None
         if self.closed or self.motion == SHIFTED:
+            axes = cone_axes(dimension) if self.closed and self.free_edges else np.zeros((0, dimension))
             self._geometry_loops = self._pair_loops(namespace(
                 "interaction", {"pair": geometry_pair, "particle": geometry_particle},
-                equation=equation_ns, kernel=kernel_ns), dimension + 2)
+                equation=equation_ns, kernel=kernel_ns, CONES=axes.shape[0], CONE_AXES=axes),
+                2 * dimension + 2 + axes.shape[0])
+            self._geometry_columns = 2 * dimension + 2 + axes.shape[0]
         self.closure = Closure(dimension, parameters.closure_tolerance,
                                parameters.closure_iterations) if self.closed else None
         self._divergence_loops = None
         self._quality_loops = None
+        self._volume_loops = None
         self._partial = np.empty((0, 0, self.nacc))
         self._partial_speed = np.empty((0, 0))
         self._fields = np.empty((0, 0))
@@ -474,16 +554,18 @@ class Vila(Scheme):
     def geometry(self, ext, h, n, neighbours, counts):
         """The kernel areas' sums of the local particles: ``closure (n, d)`` =
         ``sum_j A_ij / V_i``, ``area (n,)`` = ``sum_j |A_ij| / V_i``, the shifting
-        velocity ``shift (n, d)`` and the kernel sum ``C (n,)`` = ``sum_j V_j W_ij``."""
+        velocity ``shift (n, d)``, the kernel sum ``C (n,)`` = ``sum_j V_j W_ij`` and the
+        particles with an empty cone ``(n,)`` (closed geometry with free edges)."""
         d = self.dimension
         fields = np.empty((ext.volumes.shape[0], 2))
         fields[:, VOLUME] = ext.volumes
         fields[:, 1] = h
-        settings = (self.kappa, self.parameters.shifting, self.parameters.free_surface)
-        closure, area, shift = np.empty((n, d)), np.empty(n), np.empty((n, d + 1))
-        self._pass(self._geometry_loops, chunk_count(n), d + 2, ext, h, n, neighbours, counts,
-                   fields, settings, ext.conserved, closure, area, shift)
-        return closure, area, shift[:, :d], shift[:, d]
+        settings = (self.kappa, self.parameters.shifting, self.parameters.free_surface,
+                    self.parameters.shifting_repulsion)
+        closure, area, shift = np.empty((n, d)), np.empty(n), np.empty((n, d + 2))
+        self._pass(self._geometry_loops, chunk_count(n), self._geometry_columns, ext, h, n,
+                   neighbours, counts, fields, settings, ext.conserved, closure, area, shift)
+        return closure, area, shift[:, :d], shift[:, d], shift[:, d + 1] > 0.0
 
     def geometry_quality(self, state) -> dict[str, np.ndarray]:
         """The scheme's pair areas A_ij at ``state``, per local particle:
@@ -515,17 +597,56 @@ class Vila(Scheme):
         free-edge marks ``(N,)`` (None and none marked for the kernel geometry), and
         the shifting velocity ``(N, d)``."""
         n = state.size
-        closure, area, shift, concentration = self.geometry(ext, h, n, neighbours, counts)
+        closure, area, shift, _, empty = self.geometry(ext, h, n, neighbours, counts)
         edge = np.zeros(n, np.bool_)
         if not self.closed:
             return None, edge, shift
         if self.free_edges:
-            self.closure.compiled.widen(neighbours, counts, ext.source, n,
-                                        concentration < self.parameters.free_edge, edge)
+            self.closure.compiled.widen(neighbours, counts, ext.source, n, empty, edge)
         correction = self.closure.solve(state.volumes[:, None] * closure,
                                         float(np.max(state.volumes * area)), neighbours,
                                         counts, ext.source, n, state.ids, edge)
         return correction, edge, shift
+
+    def kernel_volumes(self, state) -> np.ndarray:
+        """``1 / sum_j W(r_ij, h_ij)`` (N,) at ``state`` (its volumes give h)."""
+        if self._volume_loops is None:
+            self._volume_loops = self._pair_loops(namespace(
+                "interaction", {"pair": volume_pair, "particle": volume_particle},
+                kernel=namespace("kernel", self.kernel.compiled_functions())), 1)
+        n = state.size
+        ext, h, neighbours, counts = self._kernel_pairs(state)
+        fields = np.empty((ext.volumes.shape[0], 2))
+        fields[:, VOLUME] = ext.volumes
+        fields[:, 1] = h
+        volumes = np.empty(n)
+        self._pass(self._volume_loops, chunk_count(n), 1, ext, h, n, neighbours, counts,
+                   fields, (self.kappa,), state.conserved, np.empty((n, self.dimension)),
+                   volumes, np.empty((n, self.equation.nvar)))
+        return volumes
+
+    def update_volumes(self, state, keep_extensive: bool = True) -> None:
+        if self.parameters.volume != "recomputed":
+            return
+        volumes = self.kernel_volumes(state)
+        if keep_extensive:
+            state.conserved = state.conserved * (state.volumes / volumes)[:, None]
+        state.volumes = volumes
+
+    def initial_volumes(self, state) -> None:
+        """The fixed point ``V_i = 1 / sum_j W(r_ij, h_ij(V))`` of the recomputed volumes,
+        to VOLUME_TOLERANCE relative, so that particles at rest keep their volumes."""
+        if self.parameters.volume != "recomputed":
+            return
+        for _ in range(VOLUME_ITERATIONS):
+            volumes = self.kernel_volumes(state)
+            change = float(np.max(np.abs(volumes / state.volumes - 1.0), initial=0.0))
+            state.volumes = volumes
+            if change <= VOLUME_TOLERANCE:
+                return
+        raise ConfigError(f"[scheme] volume = 'recomputed': the volumes 1 / sum_j W_ij did "
+                          f"not settle within {VOLUME_ITERATIONS} iterations (last relative "
+                          f"change {change:.3g}); check the particle set and sigma")
 
     def particle_velocity(self, state, fluid_velocity):
         """The particles' velocities w_i (N, d) for the fluid velocities v_i (N, d) of
@@ -550,7 +671,7 @@ class Vila(Scheme):
         neighbours, counts = self.search(ext.positions, h, n, self.kernel.support)
         searched = clock()
         chunks = chunk_count(n)
-        columns = self.reconstruction_column + self.reconstruction.columns(self.equation)
+        columns = self.shift_column + (d if self.motion == SHIFTED else 0)
         partial, partial_speed, fields = self._buffers(chunks, n, m, columns)
         fields[:, VOLUME] = ext.volumes
         timings = {}
@@ -567,9 +688,10 @@ class Vila(Scheme):
         geometry_done = clock()
         context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, ext.source,
                               neighbours, counts, self.equation, self.particles.primitives)
-        self.reconstruction.prepare(context, fields[:, self.reconstruction_column:])
+        self.reconstruction.prepare(context,
+                                    fields[:, self.reconstruction_column:self.shift_column])
         reconstructed = clock()
-        settings = ()
+        settings = (float(self.motion),)
         loops = self.loops
         loops.pair_sums(chunks, ext.positions, h, n, neighbours, counts, self.kappa, fields,
                         settings, self.params, partial, partial_speed)

@@ -54,7 +54,8 @@ the table goes on.
 
 Options: ``--dx`` (default: the case's, 0.02, 120^2 = 14,400 particles), ``--t-end``
 (default: the case's, 0.7), ``--only I [I ...]`` (indices of the configurations above),
-``--cfl`` (default: the configuration's, 0.4).
+``--cfl`` (default: the configuration's, 0.4), ``--volume evolved|recomputed`` (the
+``[scheme]`` key of every configuration, default evolved).
 
 Threads: on a machine whose cores are busy with other work, run with
 ``NUMBA_NUM_THREADS=1``. The closed geometry's conjugate gradients open about seven
@@ -139,9 +140,9 @@ def blast_radius(positions: np.ndarray, volumes: np.ndarray, density: np.ndarray
 
 
 def config_dict(configuration: Configuration, dx: float | None, t_end: float | None,
-                cfl: float | None, directory: str) -> dict:
+                cfl: float | None, directory: str, volume: str = "evolved") -> dict:
     scheme = {"name": "vila", "geometry": configuration.geometry,
-              "motion": configuration.motion}
+              "motion": configuration.motion, "volume": volume}
     if configuration.form is not None:
         scheme["form"] = configuration.form
     reconstruction = {"name": configuration.reconstruction}
@@ -166,7 +167,8 @@ def run(configuration: Configuration, arguments) -> dict:
         start = wallclock.perf_counter()
         try:
             simulation = Simulation.from_config(config_dict(
-                configuration, arguments.dx, arguments.t_end, arguments.cfl, output))
+                configuration, arguments.dx, arguments.t_end, arguments.cfl, output,
+                arguments.volume))
             initial = simulation.state.volumes @ simulation.state.conserved
             particles = simulation.state.size
             state = simulation.run()
@@ -203,6 +205,8 @@ def main() -> None:
     parser.add_argument("--only", type=int, nargs="+", default=None,
                         help=f"indices of the configurations to run, 0..{len(CONFIGURATIONS) - 1}")
     parser.add_argument("--cfl", type=float, default=None)
+    parser.add_argument("--volume", choices=("evolved", "recomputed"), default="evolved",
+                        help="[scheme] volume of every configuration")
     arguments = parser.parse_args()
     indices = arguments.only if arguments.only is not None else range(len(CONFIGURATIONS))
     for i in indices:

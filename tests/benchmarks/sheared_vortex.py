@@ -30,7 +30,7 @@ the centre have turned 1.8 revolutions more than those at r = 2. Each resolution
   volumes in the vortex core, which follows the density, out of the measure.
 
 Options: ``--reconstruction first-order`` or ``mls-weno --order M``; ``--integrator``
-``ader`` (the default) or ``rk3``; ``--geometry`` and ``--motion``,
+``ader`` (the default) or ``rk3``; ``--geometry``, ``--motion`` and ``--volume``,
 the ``[scheme]`` keys of ``vila`` (``form`` is left to its default); ``--cfl`` (default:
 the configuration's, 0.4).
 """
@@ -73,7 +73,7 @@ def run(count: int, arguments) -> dict:
             "case": {"name": "isentropic-vortex", "dx": LENGTH / count},
             "reconstruction": reconstruction, "integrator": integrator,
             "scheme": {"name": "vila", "geometry": arguments.geometry,
-                       "motion": arguments.motion},
+                       "motion": arguments.motion, "volume": arguments.volume},
             "output": {"directory": output, "every": 0, "progress": False}})
         initial = simulation.state.volumes @ simulation.state.conserved
         state = simulation.run()
@@ -101,6 +101,7 @@ def main() -> None:
     parser.add_argument("--geometry", choices=("kernel", "closed"), default="kernel")
     parser.add_argument("--motion", choices=("lagrangian", "eulerian", "shifted"),
                         default="lagrangian")
+    parser.add_argument("--volume", choices=("evolved", "recomputed"), default="evolved")
     parser.add_argument("--resolutions", type=int, nargs="+", default=[32, 64, 128],
                         help="particles per axis, one run each")
     parser.add_argument("--t-end", type=float, default=10.0)
@@ -113,7 +114,7 @@ def main() -> None:
                       else f"mls-weno M={arguments.order}")
     print(f"isentropic-vortex, t = {arguments.t_end:g}: {reconstruction}, "
           f"{arguments.integrator}, vila geometry = {arguments.geometry}, "
-          f"motion = {arguments.motion}", flush=True)
+          f"motion = {arguments.motion}, volume = {arguments.volume}", flush=True)
     header = (f"{'n':>5} {'particles':>9} {'steps':>6} {'wall s':>8} {'L1(rho)':>10} "
               f"{'O(L1)':>6} {'L2(rho)':>10} {'O(L2)':>6} {'dM/M':>9} {'dE/E':>9} "
               f"{'nn min':>7} {'nn mean':>7} {'nn max':>7}")

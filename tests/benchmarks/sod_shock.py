@@ -2,6 +2,7 @@
 
     python tests/benchmarks/sod_shock.py                       # 200, 400, 800 particles
     python tests/benchmarks/sod_shock.py --counts 400 --times 0.1 0.2 0.3
+    python tests/benchmarks/sod_shock.py --only 2 3 --volume recomputed
 
 For every configuration (geometry, form, motion, reconstruction, integrator) and
 particle count: the shock position at t (the point where the density falls through the
@@ -38,11 +39,12 @@ def shock_position(x, rho, post, right):
     return x[k] + (x[k + 1] - x[k]) * (rho[k] - middle) / (rho[k] - rho[k + 1])
 
 
-def run(count, t_end, configuration, output):
+def run(count, t_end, configuration, output, volume="evolved"):
     from sphfv import Simulation
 
     geometry, form, motion, reconstruction, integrator = configuration
-    scheme = {"geometry": geometry, "motion": motion} | ({"form": form} if form else {})
+    scheme = ({"geometry": geometry, "motion": motion, "volume": volume}
+              | ({"form": form} if form else {}))
     simulation = Simulation.from_config({
         "case": {"name": "sod", "dx": 1.0 / count}, "scheme": scheme,
         "reconstruction": {"name": reconstruction} | (
@@ -70,15 +72,21 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--counts", type=int, nargs="+", default=[200, 400, 800])
     parser.add_argument("--times", type=float, nargs="+", default=[0.2])
+    parser.add_argument("--only", type=int, nargs="+", default=None,
+                        help=f"indices of CONFIGURATIONS, 0..{len(CONFIGURATIONS) - 1}")
+    parser.add_argument("--volume", choices=("evolved", "recomputed"), default="evolved",
+                        help="[scheme] volume of every configuration")
     args = parser.parse_args()
+    chosen = [CONFIGURATIONS[i] for i in args.only] if args.only else CONFIGURATIONS
     print(f"{'geometry':>8} {'form':>10} {'motion':>10} {'reconstruction':>14} "
           f"{'integrator':>10} {'N':>5} {'t':>5} {'shock-exact':>11} {'L1(rho)':>9} "
           f"{'dE/E':>9} {'dV/V':>9} {'steps':>5}")
     with tempfile.TemporaryDirectory() as output:
-        for configuration in CONFIGURATIONS:
+        for configuration in chosen:
             geometry, form, motion, reconstruction, integrator = configuration
             for count in args.counts:
-                results = [run(count, t, configuration, output) for t in args.times]
+                results = [run(count, t, configuration, output, args.volume)
+                           for t in args.times]
                 for t, result in zip(args.times, results):
                     print(f"{geometry:>8} {form or '-':>10} {motion:>10} {reconstruction:>14} "
                           f"{integrator:>10} {count:>5} {t:5.2f} "

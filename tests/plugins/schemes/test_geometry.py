@@ -15,9 +15,11 @@ from sphfv.core.testing import perturbed_lattice
 
 
 def config(tmp_path, periodic, dimension, *, geometry="closed", motion="lagrangian",
-           reconstruction="first-order", integrator="rk3", steps=8, t_end=1.0):
+           reconstruction="first-order", integrator="rk3", steps=8, t_end=1.0,
+           volume="evolved"):
     recon = {"name": reconstruction} | ({"order": 2} if reconstruction == "mls-weno" else {})
-    return {"scheme": {"geometry": geometry, "motion": motion}, "reconstruction": recon,
+    return {"scheme": {"geometry": geometry, "motion": motion, "volume": volume},
+            "reconstruction": recon,
             "integrator": {"name": integrator, "t_end": t_end, "max_steps": steps},
             "domain": {"lower": [0.0] * dimension, "upper": [1.0] * dimension,
                        "periodic": periodic},
@@ -75,6 +77,44 @@ def test_closed_geometry_keeps_a_uniform_state_uniform_for_a_thousand_steps(
         # Shifting moves the particles against each other, so their volumes change
         # (and mass moves between them through the fluxes relative to the particles).
         assert abs(state.volumes.sum() / start.volumes.sum() - 1.0) <= 1e-12
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+def test_recomputed_volumes_keep_a_uniform_state_and_its_volumes_for_a_thousand_steps(
+        tmp_path, periodic):
+    """The recomputed volumes start at the fixed point V = 1 / sum_j W(h(V)), so
+    particles at rest (free edges) or in rigid translation (periodic) keep them."""
+    positions, volumes = lattice(2, 11)
+    primitives = uniform(2) if periodic else {"rho": 1.3, "p": 0.8, "vx": 0.0, "vy": 0.0}
+    simulation = Simulation.from_particles(
+        config(tmp_path, periodic, 2, integrator="euler", steps=1000, t_end=1e3,
+               volume="recomputed"), positions, volumes, primitives)
+    start = simulation.state.copy()
+    assert np.abs(simulation.scheme.kernel_volumes(start) / start.volumes - 1.0).max() <= 1e-13
+    assert np.abs(start.volumes / volumes - 1.0).max() > 1e-3
+    simulation.run()
+    state = simulation.state
+    order = np.argsort(state.ids)
+    assert state.step == 1000
+    assert np.max(np.abs(state.conserved[order] - start.conserved)) <= 1e-10 * np.abs(start.conserved).max()
+    assert np.max(np.abs(state.volumes[order] / start.volumes - 1.0)) <= 1e-10
+
+
+def test_recomputed_volumes_conserve_mass_momentum_energy(tmp_path):
+    """V_i q_i is carried over when the volumes are recomputed: the totals are those
+    of the fluxes, exact, while the total volume follows the particle set."""
+    positions, volumes = lattice(2, 7)
+    x, y = positions[:, 0], positions[:, 1]
+    primitives = {"rho": 1.0 + 0.3 * np.sin(2 * np.pi * x), "p": 1.0 + 0.2 * np.cos(2 * np.pi * y),
+                  "vx": 0.4 * np.sin(2 * np.pi * y), "vy": 0.3 * np.cos(2 * np.pi * x)}
+    simulation = Simulation.from_particles(
+        config(tmp_path, True, 2, volume="recomputed"), positions, volumes, primitives)
+    before = totals(simulation.state)[:-1]
+    simulation.run()
+    state = simulation.state
+    after = totals(state)[:-1]
+    scale = np.maximum(np.abs(before), np.abs(before).max())
+    assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
 
 
 def totals(state):
