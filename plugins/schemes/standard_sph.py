@@ -67,15 +67,14 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ...core import pairs
+from ...core.driver import PairPass, neighbourhood
 from ...core.errors import ConfigError
 from ...core.hookspecs import hookimpl
 from ...core.interfaces import PluginParameters, Scheme
 from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
-from ...core.specialise import namespace, specialise
+from ...core.specialise import namespace
 from ...core.state import Derivatives, particle_spacing
-from ...core.threads import chunk_count
 
 equation = kernel = eos = None  # bound per specialisation
 SUMMATION = False  # bound per specialisation: density by summation (else continuity)
@@ -216,23 +215,14 @@ class StandardSPH(Scheme):
                          SUMMATION=self.summation, ENERGY=energy, DIM=dimension,
                          KAPPA=self.kappa)
         self.nacc = dimension + (2 if energy else 1)
-        # The interactions of both passes come from this file, which is all the
-        # specialisation's hash sees of them: the key tells the passes apart.
-        self.density_loops = specialise(
-            pairs, {"interaction": namespace("interaction", {"pair": density_pair,
-                                                             "particle": density_particle},
-                                             **bound),
-                    "kernel": kernel_ns},
-            pairs.constants(equation, dimension, 1),
-            key=(equation.specialisation_key(), "standard-sph density"))
-        self.force_loops = specialise(
-            pairs, {"interaction": namespace("interaction", {"pair": force_pair,
-                                                             "particle": force_particle},
-                                             **bound),
-                    "kernel": kernel_ns},
-            pairs.constants(equation, dimension, self.nacc),
-            key=(equation.specialisation_key(), "standard-sph force"))
-        self._buffers_key = None
+        self.density_pass = PairPass(
+            namespace("interaction", {"pair": density_pair, "particle": density_particle},
+                      **bound), 1, equation=equation, kernel=kernel, dimension=dimension)
+        self.force_pass = PairPass(
+            namespace("interaction", {"pair": force_pair, "particle": force_particle},
+                      **bound), self.nacc, equation=equation, kernel=kernel,
+            dimension=dimension)
+        self._fields = np.empty((0, 0))
 
     def smoothing_length(self, volumes):
         return self.parameters.sigma * particle_spacing(volumes, self.dimension)
@@ -244,51 +234,40 @@ class StandardSPH(Scheme):
         h = self.smoothing_length(state.volumes)
         return self.search.cell_order(state.positions, self.kernel.support * float(h.max()))
 
-    def _buffers(self, chunks, n, m):
-        key = (chunks, n, m)
-        if self._buffers_key != key:
-            self._buffers_key = key
-            self._density = np.empty((chunks if self.summation else 0, n, 1))
-            self._partial = np.empty((chunks, n, self.nacc))
-            self._partial_speed = np.empty((chunks, n))
-            self._fields = np.empty((m, VELOCITY + self.dimension))
-        return self._density, self._partial, self._partial_speed, self._fields
-
     def _particle_data(self, state):
         """Ghosts, pairs and the fields of every local and ghost particle (the
         summation pass first in that form); what the force pass needs."""
         n = state.size
-        h_local = self.smoothing_length(state.volumes)
-        ext = self.boundary.extend(state.positions, state.volumes, state.conserved,
-                                   self.kernel.support * float(h_local.max()))
-        m = ext.volumes.shape[0]
-        h = ext.of_locals(h_local)
-        neighbours, counts = self.search(ext.positions, h, n, self.kernel.support)
+        hood = neighbourhood(state, self.boundary, self.search,
+                             self.smoothing_length(state.volumes), self.kernel.support)
+        ext = hood.particles
+        m = hood.extended_size
         searched = time.perf_counter()
-        chunks = chunk_count(n)
-        density, partial, partial_speed, fields = self._buffers(chunks, n, m)
+        if self._fields.shape[0] < m:
+            self._fields = np.empty((m, VELOCITY + self.dimension))
+        fields = self._fields[:m]
         fields[:, VOLUME] = ext.volumes
         fields[:, MASS] = ext.volumes * ext.conserved[:, 0]
-        fields[:, SMOOTHING] = h
-        pair_arguments = (ext.positions, h, n, neighbours, counts, self.kappa, fields,
-                          self.settings, self.params)
+        fields[:, SMOOTHING] = hood.smoothing_length
         if self.summation:
-            self.density_loops.pair_sums(chunks, *pair_arguments, density, partial_speed)
-        # With the continuity form ``density`` has no chunks: the per-particle pass
-        # alone fills the fields from the state. Its derivative outputs are scratch.
-        self.density_loops.particle_terms(
-            chunks, n, state.conserved, fields, self.settings, self.params, density,
-            partial_speed[:density.shape[0]], np.empty(n), np.empty((n, self.dimension)),
-            np.empty(n), np.empty((n, self.equation.nvar)))
+            density, density_speed = self.density_pass.pair_sums(hood, fields, self.settings,
+                                                                 self.params)
+        else:
+            # No pair sums: the particle pass alone fills the fields from the state.
+            density, density_speed = np.empty((0, n, 1)), np.empty((0, n))
+        self.density_pass.particle_terms(density, density_speed, n, state.conserved, fields,
+                                         self.settings, self.params,
+                                         np.empty((n, self.dimension)), np.empty(n),
+                                         np.empty((n, self.equation.nvar)))
         if m > n:
             fields[n:] = fields[ext.source[n:]]
-        return chunks, pair_arguments, partial, partial_speed, fields, searched
+        return hood, fields, searched
 
     def primitives(self, state):
         """Primitive variables (N, nprim) as the forces see them: in the summation form
         with the summation density and the state's specific velocity and energy; in the
         continuity form the state's own."""
-        density = self._particle_data(state)[4][:state.size, DENSITY]
+        density = self._particle_data(state)[1][:state.size, DENSITY]
         scale = density / state.conserved[:, 0]
         return self.particle_kernels.primitives(state.conserved * scale[:, None])
 
@@ -296,17 +275,13 @@ class StandardSPH(Scheme):
         clock = time.perf_counter
         start = clock()
         n = state.size
-        chunks, pair_arguments, partial, partial_speed, fields, searched = (
-            self._particle_data(state))
+        hood, fields, searched = self._particle_data(state)
         prepared = clock()
-        speed = np.empty(n)
         dpositions = np.empty((n, self.dimension))
         dvolumes = np.empty(n)
         dextensive = np.empty((n, self.equation.nvar))
-        self.force_loops.pair_sums(chunks, *pair_arguments, partial, partial_speed)
-        self.force_loops.particle_terms(chunks, n, state.conserved, fields, self.settings,
-                                        self.params, partial, partial_speed, speed,
-                                        dpositions, dvolumes, dextensive)
+        speed = self.force_pass.run(hood, fields, self.settings, self.params, state.conserved,
+                                    dpositions, dvolumes, dextensive)
         done = clock()
         return Derivatives(dpositions, dvolumes, dextensive, speed,
                            {"search": searched - start, "density": prepared - searched,

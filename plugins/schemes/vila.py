@@ -33,16 +33,15 @@ import numpy as np
 from numba import njit
 from pydantic import Field, model_validator
 
-from ...core import pairs
 from ...core.errors import ConfigError
+from ...core.driver import PairPass, neighbourhood
 from ...core.geometry import Closure
 from ...core.hookspecs import hookimpl
 from ...core.interfaces import PairContext, PluginParameters, Reconstruction, Scheme
 from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
-from ...core.specialise import namespace, specialise
+from ...core.specialise import namespace
 from ...core.state import Derivatives, particle_spacing
-from ...core.threads import chunk_count
 
 equation = riemann = reconstruction = kernel = None  # bound per specialisation
 HAS_SOURCE = False  # bound per specialisation: the equation has a source term
@@ -436,78 +435,49 @@ class Vila(Scheme):
                                 CLOSED=self.closed, CORRECTION=self.correction_column,
                                 EDGE=self.edge_column, SHIFT=self.shift_column,
                                 RECONSTRUCTION=self.reconstruction_column, **self.namespaces)
-        self.nacc = equation.nvar + 1 + dimension
-        self.loops = self._pair_loops(interaction, self.nacc)
-        self._geometry_loops = None
+        self.fluxes = self._pair_pass(interaction, equation.nvar + 1 + dimension)
+        self._geometry_pass = None
         if self.closed or self.motion == SHIFTED:
             axes = cone_axes(dimension) if self.closed and self.free_edges else np.zeros((0, dimension))
-            self._geometry_loops = self._pair_loops(namespace(
+            self._geometry_pass = self._pair_pass(namespace(
                 "interaction", {"pair": geometry_pair, "particle": geometry_particle},
                 equation=equation_ns, kernel=kernel_ns, CONES=axes.shape[0], CONE_AXES=axes),
                 2 * dimension + 2 + axes.shape[0])
-            self._geometry_columns = 2 * dimension + 2 + axes.shape[0]
         self.closure = Closure(dimension, parameters.closure_tolerance,
                                parameters.closure_iterations) if self.closed else None
-        self._divergence_loops = None
-        self._quality_loops = None
-        self._volume_loops = None
-        self._partial = np.empty((0, 0, self.nacc))
-        self._partial_speed = np.empty((0, 0))
+        self._divergence_pass = None
+        self._quality_pass = None
+        self._volume_pass = None
         self._fields = np.empty((0, 0))
 
-    def _pair_loops(self, interaction, nacc: int):
-        """The pair loop template specialised for ``interaction`` with ``nacc`` sums."""
-        return specialise(pairs, {"interaction": interaction,
-                                  "kernel": namespace("kernel", self.kernel.compiled_functions())},
-                          pairs.constants(self.equation, self.dimension, nacc),
-                          key=self.equation.specialisation_key())
+    def _pair_pass(self, interaction, accumulators: int) -> PairPass:
+        return PairPass(interaction, accumulators, equation=self.equation, kernel=self.kernel,
+                        dimension=self.dimension)
 
-    def _extend(self, state, h_local, margin: float):
-        """Local and ghost particles within ``margin`` of periodic faces, and the
-        smoothing lengths of all of them from the local ones ``h_local`` (a ghost has
-        its source's)."""
-        ext = self.boundary.extend(state.positions, state.volumes, state.conserved, margin)
-        return ext, ext.of_locals(h_local)
-
-    def _kernel_radius(self, h_local) -> float:
-        return self.kernel.support * float(h_local.max())
-
-    def _kernel_pairs(self, state):
-        """Locals and ghosts within the kernel radius, their smoothing lengths and the
-        half pair lists: ``(ext, h, neighbours, counts)``."""
-        h_local = self.smoothing_length(state.volumes)
-        ext, h = self._extend(state, h_local, self._kernel_radius(h_local))
-        neighbours, counts = self.search(ext.positions, h, state.size, self.kernel.support)
-        return ext, h, neighbours, counts
-
-    def _pass(self, loops, chunks, nacc, ext, h, n, neighbours, counts, fields, settings,
-              conserved, first, second, third):
-        """One pass of ``loops`` (a specialised pair template with ``nacc`` sums) over
-        the pairs, whose particle function writes ``first``, ``second`` and ``third``."""
-        partial = np.empty((chunks, n, nacc))
-        partial_speed = np.empty((chunks, n))
-        loops.pair_sums(chunks, ext.positions, h, n, neighbours, counts, self.kappa, fields,
-                        settings, self.params, partial, partial_speed)
-        loops.particle_terms(chunks, n, conserved, fields, settings, self.params, partial,
-                             partial_speed, np.empty(n), first, second, third)
+    def _neighbourhood(self, state, margin: float | None = None):
+        """Locals, the ghosts within ``margin`` (at least the kernel radius) and the pairs
+        within the kernel support."""
+        return neighbourhood(state, self.boundary, self.search,
+                             self.smoothing_length(state.volumes), self.kernel.support, margin)
 
     def divergence(self, state, columns: tuple[int, ...]) -> np.ndarray:
         """The particle estimate ``div u_i = sum_j V_j (u_j - u_i) . grad_i W_ij`` (N,) of
         the vector field u whose components are the conserved columns ``columns`` (d of
         them); exact for linear fields on a complete kernel support."""
-        if self._divergence_loops is None:
-            self._divergence_loops = self._pair_loops(
+        if self._divergence_pass is None:
+            self._divergence_pass = self._pair_pass(
                 namespace("interaction", {"pair": divergence_pair,
                                           "particle": divergence_particle}), 1)
         n = state.size
-        ext, h, neighbours, counts = self._kernel_pairs(state)
-        fields = np.empty((ext.volumes.shape[0], 1 + self.dimension))
+        hood = self._neighbourhood(state)
+        ext = hood.particles
+        fields = np.empty((hood.extended_size, 1 + self.dimension))
         fields[:, VOLUME] = ext.volumes
         fields[:, 1:] = ext.conserved[:, list(columns)]
         divergence = np.empty(n)
-        self._pass(self._divergence_loops, 1, 1, ext, h, n, neighbours, counts, fields, (),
-                   state.conserved, np.empty((n, self.dimension)), divergence,
-                   np.empty((n, self.equation.nvar)))
+        self._divergence_pass.run(hood, fields, (), self.params, state.conserved,
+                                  np.empty((n, self.dimension)), divergence,
+                                  np.empty((n, self.equation.nvar)))
         return divergence
 
     def with_reconstruction(self, reconstruction: Reconstruction) -> "Vila":
@@ -521,8 +491,10 @@ class Vila(Scheme):
         and ghost particles, their data ``fields (M, F)`` and the column where the
         reconstruction's data start (its compiled ``midpoint_state`` reads them)."""
         n = state.size
-        ext, h = self._extend(state, self.smoothing_length(state.volumes),
-                              self.reconstruction.stencil_radius(state.volumes, self.dimension))
+        ext = self.boundary.extend(state.positions, state.volumes, state.conserved,
+                                   self.reconstruction.stencil_radius(state.volumes,
+                                                                      self.dimension))
+        h = ext.of_locals(self.smoothing_length(state.volumes))
         column = self.reconstruction_column
         fields = np.empty((ext.volumes.shape[0], column + self.reconstruction.columns(self.equation)))
         fields[:, VOLUME] = ext.volumes
@@ -540,31 +512,29 @@ class Vila(Scheme):
         """Particles sorted by the cells of the neighbour search (a stable sort)."""
         if state.size < 2:
             return None
-        return self.search.cell_order(state.positions,
-                                      self._kernel_radius(self.smoothing_length(state.volumes)))
+        h = self.smoothing_length(state.volumes)
+        return self.search.cell_order(state.positions, self.kernel.support * float(h.max()))
 
-    def _buffers(self, chunks, n, m, columns):
-        if (self._partial.shape[0] != chunks or self._partial.shape[1] < n
-                or self._fields.shape[0] < m or self._fields.shape[1] != columns):
-            self._partial = np.empty((chunks, n, self.nacc))
-            self._partial_speed = np.empty((chunks, n))
+    def _fields_buffer(self, m: int, columns: int) -> np.ndarray:
+        """The flux pass's fields (M, F), kept between evaluations."""
+        if self._fields.shape[0] < m or self._fields.shape[1] != columns:
             self._fields = np.empty((m, columns))
-        return self._partial[:, :n], self._partial_speed[:, :n], self._fields[:m]
+        return self._fields[:m]
 
-    def geometry(self, ext, h, n, neighbours, counts):
-        """The kernel areas' sums of the local particles: ``closure (n, d)`` =
-        ``sum_j A_ij / V_i``, ``area (n,)`` = ``sum_j |A_ij| / V_i``, the shifting
-        velocity ``shift (n, d)``, the kernel sum ``C (n,)`` = ``sum_j V_j W_ij`` and the
-        particles with an empty cone ``(n,)`` (closed geometry with free edges)."""
-        d = self.dimension
-        fields = np.empty((ext.volumes.shape[0], 2))
-        fields[:, VOLUME] = ext.volumes
-        fields[:, 1] = h
+    def geometry(self, hood):
+        """The kernel areas' sums of the local particles of ``hood``: ``closure (N, d)``
+        = ``sum_j A_ij / V_i``, ``area (N,)`` = ``sum_j |A_ij| / V_i``, the shifting
+        velocity ``shift (N, d)``, the kernel sum ``C (N,)`` = ``sum_j V_j W_ij`` and the
+        particles with an empty cone ``(N,)`` (closed geometry with free edges)."""
+        n, d = hood.size, self.dimension
+        fields = np.empty((hood.extended_size, 2))
+        fields[:, VOLUME] = hood.particles.volumes
+        fields[:, 1] = hood.smoothing_length
         settings = (self.kappa, self.parameters.shifting, self.parameters.free_surface,
                     self.parameters.shifting_repulsion)
         closure, area, shift = np.empty((n, d)), np.empty(n), np.empty((n, d + 2))
-        self._pass(self._geometry_loops, chunk_count(n), self._geometry_columns, ext, h, n,
-                   neighbours, counts, fields, settings, ext.conserved, closure, area, shift)
+        self._geometry_pass.run(hood, fields, settings, self.params, hood.particles.conserved,
+                                closure, area, shift)
         return closure, area, shift[:, :d], shift[:, d], shift[:, d + 1] > 0.0
 
     def geometry_quality(self, state) -> dict[str, np.ndarray]:
@@ -574,55 +544,55 @@ class Vila(Scheme):
         (``2 V_i I`` where linear fields are reproduced) and ``edge (N,)``, the
         particles on a free edge (closed geometry)."""
         n, d = state.size, self.dimension
-        ext, h, neighbours, counts = self._kernel_pairs(state)
-        fields = np.zeros((ext.volumes.shape[0], 1 + d))
-        fields[:, VOLUME] = ext.volumes
+        hood = self._neighbourhood(state)
+        fields = np.zeros((hood.extended_size, 1 + d))
+        fields[:, VOLUME] = hood.particles.volumes
         edge = np.zeros(n, np.bool_)
         if self.closed:
-            correction, edge, _ = self._correction(state, ext, h, neighbours, counts)
-            fields[:, 1:] = ext.of_locals(correction)
-        if self._quality_loops is None:
-            self._quality_loops = self._pair_loops(namespace(
+            correction, edge, _ = self._correction(state, hood)
+            fields[:, 1:] = hood.of_locals(correction)
+        if self._quality_pass is None:
+            self._quality_pass = self._pair_pass(namespace(
                 "interaction", {"pair": quality_pair, "particle": quality_particle}),
                 d + d * d + 1)
         closure, area, reproduction = np.empty((n, d)), np.empty(n), np.empty((n, d * d))
-        self._pass(self._quality_loops, chunk_count(n), d + d * d + 1, ext, h, n, neighbours,
-                   counts, fields, (1.0 if self.closed else 0.0,), state.conserved, closure,
-                   area, reproduction)
+        self._quality_pass.run(hood, fields, (1.0 if self.closed else 0.0,), self.params,
+                               state.conserved, closure, area, reproduction)
         return {"closure": closure, "area": area, "reproduction": reproduction.reshape(n, d, d),
                 "edge": edge}
 
-    def _correction(self, state, ext, h, neighbours, counts):
+    def _correction(self, state, hood):
         """From one pass over the pairs: the closed geometry's ``lambda (N, d)`` and
         free-edge marks ``(N,)`` (None and none marked for the kernel geometry), and
         the shifting velocity ``(N, d)``."""
         n = state.size
-        closure, area, shift, _, empty = self.geometry(ext, h, n, neighbours, counts)
+        closure, area, shift, _, empty = self.geometry(hood)
         edge = np.zeros(n, np.bool_)
         if not self.closed:
             return None, edge, shift
+        source = hood.particles.source
         if self.free_edges:
-            self.closure.compiled.widen(neighbours, counts, ext.source, n, empty, edge)
+            self.closure.compiled.widen(hood.neighbours, hood.counts, source, n, empty, edge)
         correction = self.closure.solve(state.volumes[:, None] * closure,
-                                        float(np.max(state.volumes * area)), neighbours,
-                                        counts, ext.source, n, state.ids, edge)
+                                        float(np.max(state.volumes * area)), hood.neighbours,
+                                        hood.counts, source, n, state.ids, edge)
         return correction, edge, shift
 
     def kernel_volumes(self, state) -> np.ndarray:
         """``1 / sum_j W(r_ij, h_ij)`` (N,) at ``state`` (its volumes give h)."""
-        if self._volume_loops is None:
-            self._volume_loops = self._pair_loops(namespace(
+        if self._volume_pass is None:
+            self._volume_pass = self._pair_pass(namespace(
                 "interaction", {"pair": volume_pair, "particle": volume_particle},
                 kernel=namespace("kernel", self.kernel.compiled_functions())), 1)
         n = state.size
-        ext, h, neighbours, counts = self._kernel_pairs(state)
-        fields = np.empty((ext.volumes.shape[0], 2))
-        fields[:, VOLUME] = ext.volumes
-        fields[:, 1] = h
+        hood = self._neighbourhood(state)
+        fields = np.empty((hood.extended_size, 2))
+        fields[:, VOLUME] = hood.particles.volumes
+        fields[:, 1] = hood.smoothing_length
         volumes = np.empty(n)
-        self._pass(self._volume_loops, chunk_count(n), 1, ext, h, n, neighbours, counts,
-                   fields, (self.kappa,), state.conserved, np.empty((n, self.dimension)),
-                   volumes, np.empty((n, self.equation.nvar)))
+        self._volume_pass.run(hood, fields, (self.kappa,), self.params, state.conserved,
+                              np.empty((n, self.dimension)), volumes,
+                              np.empty((n, self.equation.nvar)))
         return volumes
 
     def update_volumes(self, state, keep_extensive: bool = True) -> None:
@@ -655,52 +625,43 @@ class Vila(Scheme):
             return fluid_velocity
         if self.motion == EULERIAN:
             return np.zeros_like(fluid_velocity)
-        ext, h, neighbours, counts = self._kernel_pairs(state)
-        return fluid_velocity + self.geometry(ext, h, state.size, neighbours, counts)[2]
+        return fluid_velocity + self.geometry(self._neighbourhood(state))[2]
 
     def rhs(self, state):
         clock = time.perf_counter
         start = clock()
         n = state.size
         d = self.dimension
-        h_local = self.smoothing_length(state.volumes)
-        ext, h = self._extend(state, h_local, max(
-            self._kernel_radius(h_local),
-            self.reconstruction.stencil_radius(state.volumes, self.dimension)))
-        m = ext.volumes.shape[0]
-        neighbours, counts = self.search(ext.positions, h, n, self.kernel.support)
+        hood = self._neighbourhood(
+            state, self.reconstruction.stencil_radius(state.volumes, self.dimension))
+        ext = hood.particles
         searched = clock()
-        chunks = chunk_count(n)
-        columns = self.shift_column + (d if self.motion == SHIFTED else 0)
-        partial, partial_speed, fields = self._buffers(chunks, n, m, columns)
+        fields = self._fields_buffer(hood.extended_size,
+                                     self.shift_column + (d if self.motion == SHIFTED else 0))
         fields[:, VOLUME] = ext.volumes
         timings = {}
-        if self._geometry_loops is not None:
-            correction, edge, shift = self._correction(state, ext, h, neighbours, counts)
+        if self._geometry_pass is not None:
+            correction, edge, shift = self._correction(state, hood)
             if self.closed:
                 column = self.correction_column
-                fields[:, column:column + d] = ext.of_locals(correction)
-                fields[:, self.edge_column] = ext.of_locals(edge.astype(float))
+                fields[:, column:column + d] = hood.of_locals(correction)
+                fields[:, self.edge_column] = hood.of_locals(edge.astype(float))
             if self.motion == SHIFTED:
                 column = self.shift_column
-                fields[:, column:column + d] = ext.of_locals(shift)
+                fields[:, column:column + d] = hood.of_locals(shift)
             timings["geometry"] = clock() - searched
         geometry_done = clock()
-        context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, ext.source,
-                              neighbours, counts, self.equation, self.particles.primitives)
+        context = PairContext(ext.positions, ext.volumes, ext.conserved, hood.smoothing_length,
+                              n, ext.source, hood.neighbours, hood.counts, self.equation,
+                              self.particles.primitives)
         self.reconstruction.prepare(context,
                                     fields[:, self.reconstruction_column:self.shift_column])
         reconstructed = clock()
-        settings = (float(self.motion),)
-        loops = self.loops
-        loops.pair_sums(chunks, ext.positions, h, n, neighbours, counts, self.kappa, fields,
-                        settings, self.params, partial, partial_speed)
-        speed = np.empty(n)
-        dpositions = np.empty((n, self.dimension))
+        dpositions = np.empty((n, d))
         dvolumes = np.empty(n)
         dextensive = np.empty((n, self.equation.nvar))
-        loops.particle_terms(chunks, n, state.conserved, fields, settings, self.params,
-                             partial, partial_speed, speed, dpositions, dvolumes, dextensive)
+        speed = self.fluxes.run(hood, fields, (float(self.motion),), self.params,
+                                state.conserved, dpositions, dvolumes, dextensive)
         done = clock()
         timings.update({"search": searched - start, "reconstruction": reconstructed - geometry_done,
                         "fluxes": done - reconstructed})

@@ -80,21 +80,21 @@ def main() -> None:
     state, scheme = simulation.state, simulation.scheme
     scheme.rhs(state)
     n = state.size
-    h_local = scheme.smoothing_length(state.volumes)
-    ext, h = scheme._extend(state, h_local, scheme._kernel_radius(h_local))
-    neighbours, counts = scheme.search(ext.positions, h, n, scheme.kernel.support)
-    fields = scheme._fields[:ext.volumes.shape[0]].copy()
+    hood = scheme._neighbourhood(state)
+    ext, h, neighbours, counts = hood.particles, hood.smoothing_length, hood.neighbours, hood.counts
+    fields = scheme._fields[:hood.extended_size].copy()
+    accumulators = scheme.fluxes.accumulators
     by_hand = specialise(
         pairs, {"interaction": namespace("interaction", {"pair": euler_2d_pair,
                                                          "particle": no_particle_terms}),
                 "kernel": namespace("kernel", scheme.kernel.compiled_functions())},
-        pairs.constants(scheme.equation, 2, scheme.nacc), key=("pair-loop floor",))
+        pairs.constants(scheme.equation, 2, accumulators), key=("pair-loop floor",))
 
-    def measure(loops):
-        partial = np.empty((1, n, scheme.nacc))
+    def measure(loops, settings):
+        partial = np.empty((1, n, accumulators))
         speed = np.empty((1, n))
-        arguments = (1, ext.positions, h, n, neighbours, counts, scheme.kappa, fields, (),
-                     scheme.params, partial, speed)
+        arguments = (1, ext.positions, h, n, neighbours, counts, scheme.kappa, fields,
+                     settings, scheme.params, partial, speed)
         loops.pair_sums(*arguments)
         best = math.inf
         for _ in range(9):
@@ -103,8 +103,9 @@ def main() -> None:
             best = min(best, time.perf_counter() - start)
         return 1e6 * best / n, partial[0].copy()
 
-    generic, sums = measure(scheme.loops)
-    hand, hand_sums = measure(by_hand)
+    # The scheme's run-time setting: the particle motion (0, Lagrangian).
+    generic, sums = measure(scheme.fluxes.loops, (0.0,))
+    hand, hand_sums = measure(by_hand, ())
     print(f"N = {n}, {np.mean(counts):.1f} pairs per particle, one thread, us/particle: "
           f"generic pair {generic:.3f}, by hand {hand:.3f}; largest difference of the "
           f"sums {np.abs(sums - hand_sums).max():.1e} (largest sum {np.abs(sums).max():.1e})")

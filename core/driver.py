@@ -1,0 +1,127 @@
+"""The pair-loop driver: what every pass over the particle pairs of a scheme shares.
+
+A scheme supplies compiled ``pair`` and ``particle`` functions (the interface of
+``sphfv.core.pairs``) and the per-particle ``fields`` they read; the driver finds the
+ghosts and the neighbour pairs (:func:`neighbourhood`), specialises the pair template
+once per interaction (:class:`PairPass`), keeps its work arrays between evaluations,
+cuts the particles into chunks for numba's threads, and runs both passes: the pair
+sums, then the particle terms that write the scheme's outputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import pairs
+from .interfaces import Boundary, ExtendedParticles, of_locals
+from .neighbours import PairSearch
+from .specialise import Namespace, namespace, specialise
+from .threads import chunk_count
+
+
+@dataclass
+class Neighbourhood:
+    """The local particles of a state, the ghosts within reach of them and their pairs.
+
+    ``particles``: locals then ghosts (M = N + G rows, ``source (M,)`` the local particle
+    each copies); ``smoothing_length (M,)``; ``neighbours (N, cap)`` and ``counts (N,)``
+    the half pair lists within the kernel support (each pair once, a ghost only as j).
+    """
+
+    particles: ExtendedParticles
+    smoothing_length: np.ndarray
+    neighbours: np.ndarray
+    counts: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """N, the local particles."""
+        return self.particles.n_local
+
+    @property
+    def extended_size(self) -> int:
+        """M, locals and ghosts."""
+        return self.particles.volumes.shape[0]
+
+    def of_locals(self, values: np.ndarray) -> np.ndarray:
+        """Values (N, ...) of the local particles extended to all M (a ghost takes its
+        source's)."""
+        return of_locals(values, self.particles.source, self.particles.n_local)
+
+
+def neighbourhood(state, boundary: Boundary, search: PairSearch, smoothing_length: np.ndarray,
+                  support: float, margin: float | None = None) -> Neighbourhood:
+    """Ghosts within ``margin`` (default: the kernel radius ``support * max h``) of the
+    faces and the pairs within ``support * h_ij`` of ``state``'s particles, whose
+    smoothing lengths are ``smoothing_length (N,)`` (a ghost has its source's)."""
+    radius = support * float(smoothing_length.max()) if state.size else 0.0
+    particles = boundary.extend(state.positions, state.volumes, state.conserved,
+                                radius if margin is None else max(margin, radius))
+    h = particles.of_locals(smoothing_length)
+    neighbours, counts = search(particles.positions, h, state.size, support)
+    return Neighbourhood(particles, h, neighbours, counts)
+
+
+class PairPass:
+    """One pass over the pairs: the pair template specialised for ``interaction`` (a
+    namespace with compiled ``pair`` and ``particle``) with ``accumulators`` sums per
+    particle, for ``equation`` in ``dimension`` dimensions with ``kernel``.
+
+    ``key`` tells apart passes whose interactions come from the same file and bind the
+    same names (the specialisation hashes the sources, not which function is which)."""
+
+    def __init__(self, interaction: Namespace, accumulators: int, *, equation, kernel,
+                 dimension: int, key: tuple = ()):
+        self.accumulators = accumulators
+        self.kappa = kernel.normalisation(dimension)
+        self.loops = specialise(
+            pairs, {"interaction": interaction,
+                    "kernel": namespace("kernel", kernel.compiled_functions())},
+            pairs.constants(equation, dimension, accumulators),
+            key=(equation.specialisation_key(), *key))
+        self._partial = np.empty((0, 0, accumulators))
+        self._partial_speed = np.empty((0, 0))
+
+    def _work(self, chunks: int, n: int):
+        """The per-chunk sums, kept between evaluations (fresh arrays cost their page
+        faults every time)."""
+        if self._partial.shape[0] != chunks or self._partial.shape[1] < n:
+            self._partial = np.empty((chunks, n, self.accumulators))
+            self._partial_speed = np.empty((chunks, n))
+        return self._partial[:, :n], self._partial_speed[:, :n]
+
+    def pair_sums(self, hood: Neighbourhood, fields, settings, params, chunks: int | None = None):
+        """The pair sums alone: ``(partial (chunks, N, accumulators), partial_speed
+        (chunks, N))``, to be finished by :meth:`particle_terms`."""
+        n = hood.size
+        chunks = chunk_count(n) if chunks is None else chunks
+        partial, partial_speed = self._work(chunks, n)
+        self.loops.pair_sums(chunks, hood.particles.positions, hood.smoothing_length, n,
+                             hood.neighbours, hood.counts, self.kappa, fields, settings,
+                             params, partial, partial_speed)
+        return partial, partial_speed
+
+    def particle_terms(self, partial, partial_speed, n: int, conserved, fields, settings,
+                       params, first, second, third) -> np.ndarray:
+        """The particle function on every local particle with its pair sums summed over
+        the chunks of ``partial`` (none: all zero); it writes ``first``, ``second`` and
+        ``third``. Returns the largest signal speed of
+        each particle's pairs (N,)."""
+        speed = np.empty(n)
+        # The particles are cut for the threads independently of the pair sums' chunks
+        # (``partial`` may have none: a particle pass without pair sums).
+        self.loops.particle_terms(chunk_count(n), n, conserved, fields, settings, params,
+                                  partial, partial_speed, speed, first, second, third)
+        return speed
+
+    def run(self, hood: Neighbourhood, fields, settings, params, conserved, first, second,
+            third) -> np.ndarray:
+        """Both passes over ``hood``'s pairs with the scheme's ``fields (M, F)``,
+        ``settings`` (a tuple of scalars) and the equation's ``params``; the particle
+        function writes ``first``, ``second`` and ``third``. Returns the signal speeds
+        (N,)."""
+        partial, partial_speed = self.pair_sums(hood, fields, settings, params)
+        return self.particle_terms(partial, partial_speed, hood.size, conserved, fields,
+                                   settings, params, first, second, third)
