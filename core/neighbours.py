@@ -12,9 +12,8 @@ local pair therefore appears in exactly one list.
 The cells x-SPAN .. x+SPAN of a row have consecutive keys, so with the particles copied
 in cell order the candidates of a row are one contiguous range: a search scans
 (2 SPAN + 1)^(d-1) ranges (a half search 1 + ((2 SPAN + 1)^(d-1) - 1)/2) rather than
-single cells, with the positions one array per axis (the search of
-tests/benchmarks/bench_vila.py with SPAN = 1, EP1, 1e5 particles, one thread: 0.25
-microseconds per particle for the 3^d cells one by one, 0.21 by rows).
+single cells, with the positions one array per axis (docs/performance.md, "Design
+measurements").
 """
 
 from __future__ import annotations
@@ -29,9 +28,8 @@ from sphfv.core.threads import chunk_count
 DIM = 0
 # Cells are 1/SPAN of the reach, so a particle's candidates lie in the rows of 2 SPAN + 1
 # cells within SPAN rows of its own: with SPAN = 2 a half search in 2D tests about 50
-# candidates per particle instead of 72 (the search phase of
-# tests/benchmarks/bench_vila.py with this constant changed, EP1, 1e5 particles, one
-# thread: 0.155 against 0.203 microseconds per particle with SPAN = 1; 0.164 with 3).
+# candidates per particle instead of 72, the fastest of SPAN = 1, 2, 3
+# (docs/performance.md, "Design measurements").
 SPAN = 2
 
 
@@ -145,8 +143,7 @@ def _half_candidates(first, last, x, y, z, reach, index, xi, yi, zi, reach_i, ro
     particle (xi, yi, zi); ``k`` entries are already there; returns the new count.
 
     Unsigned indices: numba then drops the negative-index wraparound from every load
-    and store (with int32 indices: the search of tests/benchmarks/bench_vila.py 0.177
-    -> 0.148 microseconds per particle, EP1, 1e5, one thread)."""
+    and store (docs/performance.md, "Design measurements")."""
     # The last entry of a row is a scratch slot: candidates are written unconditionally
     # at min(k, cap), so a miss after a full row never overwrites an entry.
     cap = row.shape[0] - 1

@@ -16,7 +16,8 @@ magnitude ``|grad_i W_ij| = -kappa_d f'(r/h_ij) / h_ij^(d+1)``, so that
 
 which writes what the pair adds to particle i's and to particle j's accumulators
 (``out_i``, ``out_j``, length NACC). ``j`` is unsigned (uint64): numba then drops the
-negative-index wraparound from every load of j's data (measured: 5% off the pair loop);
+negative-index wraparound from every load of j's data (docs/performance.md, "Design
+measurements");
 a pair function indexes with it and does no arithmetic on it. ``fields (M, F)`` holds
 the scheme's per-particle data, one row per particle (a pair reads all of j's data from
 one row);
@@ -24,7 +25,7 @@ one row);
 length NVAR, ``w_*`` NPRIM, ``scratch_*`` NSCRATCH = max(NVAR, NPRIM, DIM), ``vector``
 DIM) are on the stack (``sphfv.core.scratch``), allocated once per chunk and passed one
 by one: a tuple of arrays unpacked in every pair costs a reference-count update per
-array that numba cannot prune (measured 5.3 against 0.8 microseconds per particle).
+array that numba cannot prune (docs/performance.md, "Design measurements").
 
 Sums are collected per chunk of particles and added in chunk order, so results do not
 depend on thread scheduling. ``pair_sums`` and ``particle_terms`` run the chunks on
@@ -43,8 +44,8 @@ from numba import njit, prange
 from sphfv.core.scratch import scratch_vector
 
 # Floating-point contraction (FMA), reciprocals and signless zeros, nothing that
-# assumes finite values: NaN still reaches the admissibility check (measured: the pair
-# loop 3% to 9% faster than with signless zeros alone).
+# assumes finite values: NaN still reaches the admissibility check (faster than signless
+# zeros alone: docs/performance.md, "Design measurements").
 FASTMATH = {"contract", "arcp", "nsz"}
 
 # Bound per specialisation (``constants``); left unbound, compiling fails instead of
@@ -159,8 +160,7 @@ def pair_sums(chunks, positions, smoothing_length, n_local, neighbours, counts, 
     """``pair_chunk`` for every chunk, on numba's threads."""
     for c in prange(chunks):
         # An int64 index as outside the parallel region: numba types the index of
-        # the region's own copy unsigned, which would compile the chunk twice
-        # (measured: 1.7 s more per specialisation).
+        # the region's own copy unsigned, which would compile the chunk twice.
         pair_chunk(np.int64(c), chunks, positions, smoothing_length, n_local, neighbours,
                    counts, kappa, fields, settings, params, partial, partial_speed)
 

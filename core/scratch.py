@@ -6,9 +6,7 @@ value an inlined plugin function writes there goes through memory and every load
 it is repeated. ``scratch_vector(n)`` with a compile-time constant ``n`` (a constant a
 template binds, such as ``NVAR``) is an LLVM ``alloca`` instead: once the loops over its
 ``n`` entries are unrolled, LLVM keeps the entries in registers (scalar replacement of
-aggregates). Measured with tests/benchmarks/bench_vila.py (the "fluxes" phase, 2D Euler,
-1e5 particles, one thread): 0.77 against 0.56 microseconds per particle, results
-identical to round-off.
+aggregates); the gain is in docs/performance.md, "Design measurements".
 
 The vector is valid until the compiled function that allocated it returns, so it must
 not be returned or stored in an array; it is not initialised.

@@ -17,8 +17,8 @@ Plugin functions are inlined (``inline='always'``) into the loop, together with 
 compiled helpers they call, so that no call boundary is left in a hot loop. Everything
 is compiled with ``error_model='numpy'``: with Python's error model every division
 carries a ZeroDivisionError branch, and those exception exits stop numba from pruning
-the reference counting of array arguments (measured: the Rusanov flux took 164 ns
-instead of 20 ns per call). A division by zero gives inf or NaN instead, which the
+the reference counting of array arguments (docs/performance.md, "Design
+measurements"). A division by zero gives inf or NaN instead, which the
 admissibility check after every step reports.
 
 The hash covers every file whose code ends up in the machine code, because numba's own

@@ -75,10 +75,10 @@ def keep_within_bounds(fields, i, bounds, positive, own_q, own_w, q_out, w_out):
         lower = fields[i, bounds + 2 * m]
         upper = fields[i, bounds + 2 * m + 1]
         # Bitwise, not short-circuit: with 'and' numba kept the reference counting of
-        # every array of the pair loop (measured 5.1 against 1.0 us per particle).
+        # every array of the pair loop (docs/performance.md, "Design measurements").
         admissible = admissible & (value > 0.0) & (value >= lower) & (value <= upper)
-    # A select per entry, not a branch around the copy: with the branch the pair loop
-    # ran 4.4 times slower (measured 4.8 against 1.1 us per particle).
+    # A select per entry, not a branch around the copy: the branch made the pair loop
+    # several times slower (docs/performance.md, "Design measurements").
     for v in range(q_out.shape[0]):
         q_out[v] = q_out[v] if admissible else fields[i, own_q + v]
     for v in range(w_out.shape[0]):

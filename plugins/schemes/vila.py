@@ -137,7 +137,7 @@ def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minu
                                    params, scratch_minus, scratch_plus, flux)
         speed = max(speed, s)
         # Written, not accumulated, at the first time node: with one node (all but
-        # ADER) the pair is then as cheap as without the quadrature (measured 7% apart).
+        # ADER) the pair is then as cheap as without the quadrature.
         factor_i = TIME_WEIGHTS[k] * weight_i
         factor_j = TIME_WEIGHTS[k] * weight_j
         for v in range(nvar):
