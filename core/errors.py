@@ -16,6 +16,11 @@ class ConfigError(SphfvError, ValueError):
     """Invalid configuration, plugin name, command-line value or initial state."""
 
 
+class PluginError(ConfigError):
+    """A plugin that cannot be used as registered: not a subclass of its kind's
+    interface, abstract methods left unimplemented, no name, or a name taken."""
+
+
 class UnphysicalStateError(SphfvError, RuntimeError):
     """The solution left the admissible set (NaN, non-positive density, pressure or volume),
     or its time step collapsed (``quantity == "dt"``: the particle is the one that limits

@@ -35,12 +35,15 @@ class PluginParameters(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class Plugin:
+class Plugin(ABC):
     """Common part of all plugins: a name, a one-line description and validated
-    parameters."""
+    parameters. An abstract base: the registry refuses a plugin that leaves one of its
+    interface's abstract methods unimplemented."""
 
     name: ClassVar[str]
     Parameters: ClassVar[type[PluginParameters]] = PluginParameters
+    # The space dimensions the plugin works in; a run in another is refused.
+    dimensions: ClassVar[tuple[int, ...]] = (1, 2, 3)
 
     def __init__(self, parameters: PluginParameters | None = None):
         self.parameters = parameters if parameters is not None else self.Parameters()
@@ -81,7 +84,6 @@ class Equation(Plugin):
     SPH) need both.
     """
 
-    supported_dimensions: ClassVar[tuple[int, ...]] = (1, 2, 3)
     has_source: ClassVar[bool] = False
     compiled_names: ClassVar[tuple[str, ...]] = (
         "cons2prim", "prim2cons", "flux", "wave_speeds", "velocity", "source")
@@ -94,10 +96,10 @@ class Equation(Plugin):
 
     def __init__(self, parameters: PluginParameters | None = None, dimension: int = 1):
         super().__init__(parameters)
-        if dimension not in self.supported_dimensions:
+        if dimension not in self.dimensions:
             from .errors import ConfigError
             raise ConfigError(f"equation '{self.name}' supports dimensions "
-                              f"{self.supported_dimensions}, not {dimension}")
+                              f"{self.dimensions}, not {dimension}")
         self.dimension = dimension
 
     @property

@@ -10,13 +10,14 @@ test run.
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 from collections.abc import Iterable
 
 import pluggy
 
 from . import hookspecs
-from .errors import ConfigError
+from .errors import ConfigError, PluginError
 
 #: Plugin kinds, the hook that registers each, and the base class each must derive from
 #: (the base classes live in ``sphfv.core.interfaces``).
@@ -83,13 +84,11 @@ class Registry:
                 impl.function(register=found.append)
                 source = self.manager.get_name(impl.plugin) or repr(impl.plugin)
                 for cls in found:
-                    if not (isinstance(cls, type) and issubclass(cls, base)):
-                        raise TypeError(f"plugin {source} registered {cls!r} as a {kind}, "
-                                        f"but it is not a subclass of {base_name}")
+                    _check_plugin(cls, kind, base, source)
                     name = cls.name
                     if name in plugins[kind]:
-                        raise TypeError(f"two plugins register the {kind} '{name}': "
-                                        f"{origin[name]} and {source}")
+                        raise PluginError(f"two plugins register the {kind} '{name}': "
+                                          f"{origin[name]} and {source}")
                     plugins[kind][name] = cls
                     origin[name] = source
                     self._sources[(kind, name)] = impl.plugin
@@ -136,6 +135,28 @@ class Registry:
     def unregister(self, plugin: object) -> None:
         self.manager.unregister(plugin)
         self.refresh()
+
+
+def _check_plugin(cls, kind: str, base: type, source: str) -> None:
+    """Refuse, naming the plugin, a class registered as ``kind`` that cannot be one."""
+    from .interfaces import PluginParameters
+
+    if not (isinstance(cls, type) and issubclass(cls, base)):
+        raise PluginError(f"plugin {source} registered {cls!r} as a {kind}, but it is not "
+                          f"a subclass of {base.__name__}")
+    label = f"plugin {source}: {kind} {cls.__qualname__}"
+    if inspect.isabstract(cls):
+        missing = ", ".join(sorted(cls.__abstractmethods__))
+        raise PluginError(f"{label} does not implement {missing} of {base.__name__}")
+    if not isinstance(getattr(cls, "name", None), str) or not cls.name:
+        raise PluginError(f"{label} has no name (a class attribute `name`)")
+    if not (isinstance(cls.Parameters, type) and issubclass(cls.Parameters, PluginParameters)):
+        raise PluginError(f"{label}: Parameters must subclass PluginParameters")
+    dimensions = cls.dimensions
+    if not (isinstance(dimensions, tuple) and dimensions
+            and all(d in (1, 2, 3) for d in dimensions)):
+        raise PluginError(f"{label}: dimensions must be a non-empty tuple of 1, 2, 3, "
+                          f"not {dimensions!r}")
 
 
 def _load_entry_points(manager: pluggy.PluginManager, only: Iterable[str] | None) -> None:

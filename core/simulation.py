@@ -52,6 +52,7 @@ class Simulation:
         self.case = case
         dimension = state.dimension
         get = self.registry.get
+        self._refuse_dimension(config, dimension)
         self.equation = get("equation", config.equation.name)(config.equation.parameters, dimension)
         self.kernel = get("kernel", config.kernel.name)(config.kernel.parameters)
         self.riemann = get("riemann", config.riemann.name)(config.riemann.parameters)
@@ -86,6 +87,19 @@ class Simulation:
         self._reporting = False
         self.last_snapshot: str | None = None
         self._check_initial_state()
+
+    def _refuse_dimension(self, config: RunConfig, dimension: int) -> None:
+        """A component that does not work in ``dimension`` dimensions is refused before
+        anything is compiled (its class declares ``dimensions``)."""
+        sections = {"equation": config.equation.name, "kernel": config.kernel.name,
+                    "riemann": config.riemann.name, "reconstruction": config.reconstruction.name,
+                    "integrator": config.integrator.name, "scheme": config.scheme.name}
+        for kind, name in sections.items():
+            supported = self.registry.get(kind, name).dimensions
+            if dimension not in supported:
+                listed = ", ".join(f"{d}D" for d in supported)
+                raise ConfigError(f"[{kind}] {name} works in {listed} only, not in "
+                                  f"{dimension}D")
 
     @staticmethod
     def _domain(config: RunConfig, dimension: int) -> Domain:

@@ -110,6 +110,9 @@ class MLSWENO(Reconstruction):
 
     name = "mls-weno"
     midpoint_state = staticmethod(mls_midpoint_state)
+    # The stencils (the eight 45-degree sectors) and the Taylor basis are written for
+    # x and y only.
+    dimensions = (1, 2)
 
     class Parameters(PluginParameters):
         order: int = Field(2, ge=1, le=3, description="polynomial degree M")

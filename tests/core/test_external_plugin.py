@@ -12,6 +12,7 @@ from numba import njit
 from pydantic import Field
 
 from sphfv import Simulation
+from sphfv.core.errors import PluginError
 from sphfv.core.hookspecs import hookimpl
 from sphfv.core.interfaces import Equation, PluginParameters
 from sphfv.core.registry import create_registry
@@ -42,7 +43,7 @@ class LinearAdvection(Equation):
     """dq/dt + a dq/dx = 0 on fixed (Eulerian) particles."""
 
     name = "linear-advection"
-    supported_dimensions = (1,)
+    dimensions = (1,)
 
     class Parameters(PluginParameters):
         velocity: float = Field(1.0, description="advection speed a")
@@ -120,5 +121,5 @@ def test_duplicate_names_are_refused():
     clash = types.SimpleNamespace(register_equations=hookimpl(
         lambda register: register(type("Clash", (LinearAdvection,), {"name": "euler"}))))
     registry.register(clash, "clash")
-    with pytest.raises(TypeError, match="two plugins register the equation 'euler'"):
+    with pytest.raises(PluginError, match="two plugins register the equation 'euler'"):
         registry.names("equation")

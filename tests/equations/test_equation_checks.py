@@ -7,7 +7,7 @@ from sphfv.core.testing import check_equation
 
 registry = default_registry()
 CASES = [(name, d) for name in registry.names("equation")
-         for d in registry.get("equation", name).supported_dimensions]
+         for d in registry.get("equation", name).dimensions]
 
 
 @pytest.mark.parametrize("name,dimension", CASES)

@@ -1,0 +1,63 @@
+"""Plugins that cannot work are refused when they are registered or composed, with one
+line that names them, not at their first use."""
+
+import types
+
+import numpy as np
+import pytest
+
+from sphfv import Simulation
+from sphfv.core.errors import ConfigError, PluginError
+from sphfv.core.hookspecs import hookimpl
+from sphfv.core.interfaces import Kernel, Scheme
+from sphfv.core.registry import create_registry
+
+
+def registry_with(hook: str, cls: type):
+    registry = create_registry(load_entry_points=False)
+    registry.register(types.SimpleNamespace(**{hook: hookimpl(lambda register: register(cls))}),
+                      "broken")
+    return registry
+
+
+def test_a_plugin_missing_an_abstract_method_is_refused_naming_it():
+    class HalfScheme(Scheme):
+        name = "half"
+
+        def smoothing_length(self, volumes):
+            return volumes
+
+    registry = registry_with("register_schemes", HalfScheme)
+    with pytest.raises(PluginError, match=r"plugin broken: scheme .*HalfScheme does not "
+                                          r"implement rhs of Scheme"):
+        registry.names("scheme")
+
+
+def test_a_plugin_without_a_name_or_with_bad_dimensions_is_refused():
+    class Nameless(Kernel):
+        support = 2.0
+
+        def compiled_functions(self):
+            return {}
+
+        def normalisation(self, dimension):
+            return 1.0
+
+    with pytest.raises(PluginError, match="has no name"):
+        registry_with("register_kernels", Nameless).names("kernel")
+    flat = type("Flat", (Nameless,), {"name": "flat", "dimensions": (4,)})
+    with pytest.raises(PluginError, match="dimensions must be"):
+        registry_with("register_kernels", flat).names("kernel")
+
+
+def test_a_reconstruction_is_refused_in_a_dimension_it_does_not_handle(tmp_path):
+    """MLS-WENO's stencils and basis are 1D and 2D: a 3D run is refused before anything
+    is compiled, where it used to run with the z direction ignored."""
+    positions = np.random.default_rng(0).uniform(0.0, 1.0, (64, 3))
+    config = {"reconstruction": {"name": "mls-weno"}, "integrator": {"name": "rk3", "t_end": 0.1},
+              "domain": {"lower": [0.0] * 3, "upper": [1.0] * 3, "periodic": True},
+              "output": {"directory": str(tmp_path), "progress": False}}
+    with pytest.raises(ConfigError, match=r"^\[reconstruction\] mls-weno works in 1D, 2D "
+                                          r"only, not in 3D$"):
+        Simulation.from_particles(config, positions, np.full(64, 1 / 64),
+                                  {"rho": 1.0, "p": 1.0, "vx": 0.0, "vy": 0.0, "vz": 0.0})
