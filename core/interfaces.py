@@ -119,8 +119,14 @@ class Equation(Plugin):
 
     @property
     def params(self) -> np.ndarray:
-        """The float64 parameter array handed to every compiled function."""
-        return np.zeros(1)
+        """The float64 parameter array handed to every compiled function: by default the
+        float fields of ``Parameters`` in the order they are declared (``params[0]`` the
+        first), so a parameter is declared once; an equation whose compiled functions
+        need derived values overrides this. A zero when there are none."""
+        values = [float(getattr(self.parameters, name))
+                  for name, field in type(self.parameters).model_fields.items()
+                  if field.annotation is float]
+        return np.array(values or [0.0])
 
     @property
     def plot_fields(self) -> tuple[str, ...]:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 from pydantic import Field
 
@@ -118,10 +117,6 @@ class Euler(Equation):
     def convergence_fields(self):
         # The paper's Tables 3-4 report density and velocity.
         return ("rho", "vx")
-
-    @property
-    def params(self):
-        return np.array([self.parameters.gamma])
 
 
 @hookimpl

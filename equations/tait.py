@@ -15,7 +15,6 @@ Particles move with the fluid velocity. Signal speeds along n: ``v.n -/+ c0``, s
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 from pydantic import Field
 
@@ -111,10 +110,6 @@ class Tait(Equation):
     def convergence_fields(self):
         # The paper's Tables 3-4 report density and velocity.
         return ("rho", "vx")
-
-    @property
-    def params(self):
-        return np.array([self.parameters.c0, self.parameters.rho0])
 
 
 @hookimpl

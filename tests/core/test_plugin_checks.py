@@ -5,11 +5,12 @@ import types
 
 import numpy as np
 import pytest
+from pydantic import Field
 
 from sphfv import Simulation
 from sphfv.core.errors import ConfigError, PluginError
 from sphfv.core.hookspecs import hookimpl
-from sphfv.core.interfaces import Kernel, Scheme
+from sphfv.core.interfaces import Equation, Kernel, PluginParameters, Scheme
 from sphfv.core.registry import create_registry
 
 
@@ -61,3 +62,18 @@ def test_a_reconstruction_is_refused_in_a_dimension_it_does_not_handle(tmp_path)
                                           r"only, not in 3D$"):
         Simulation.from_particles(config, positions, np.full(64, 1 / 64),
                                   {"rho": 1.0, "p": 1.0, "vx": 0.0, "vy": 0.0, "vz": 0.0})
+
+
+def test_an_equation_parameter_declared_once_reaches_the_compiled_params():
+    """A float field of Parameters is in params without a second declaration (the old
+    default handed the compiled code a zero for every parameter)."""
+    class Scaled(Equation):
+        name = "scaled"
+        variables = primitive_variables = ("u",)
+
+        class Parameters(PluginParameters):
+            speed: float = Field(2.0, gt=0.0)
+            label: str = "a"
+            damping: float = 0.5
+
+    assert Scaled(Scaled.Parameters(speed=3.0), 1).params.tolist() == [3.0, 0.5]
