@@ -28,8 +28,9 @@ Density, ``[scheme] density``:
   sum_j m_j W_ij``, a pair pass over kernel values before the force pass. The pressure,
   sound speed and forces use it, with the state's specific velocity and energy (``q_i``
   scaled by ``rho_i / q_i[0]``): the state is read as ``V_i = m_i / rho_i``. The
-  integrators combine ``(r, V, V q)`` only and a scheme cannot set ``V_i`` after a
-  stage, so ``dV_i/dt = -(V_i/rho_i) d rho_i/dt`` is returned as in the continuity form,
+  integrators combine ``(r, V, V q)``, and this scheme does not set ``V_i`` after a
+  stage (``Scheme.update_volumes``, which V&BM's recomputed volumes use, would allow
+  it), so ``dV_i/dt = -(V_i/rho_i) d rho_i/dt`` is returned as in the continuity form,
   which moves ``h_i`` with the density. The dynamics depend on the state's ``V_i`` only
   through ``h_i`` (the masses and the ``V_i q_i`` are combined exactly), but the state's
   own density ``m_i / V_i`` is the continuity-evolved one: ``primitives(state)`` gives

@@ -1,0 +1,320 @@
+"""The compiled pair and particle functions of the Vila scheme (``vila.py``): the
+fluxes, the geometry pass (kernel areas' sums, shifting, empty cones), the quality
+diagnostic, the recomputed volumes and the divergence diagnostic.
+
+Their free names (``equation``, ``riemann``, ``reconstruction``, ``kernel``) and the
+constants below marked "bound per specialisation" are bound when the scheme builds its
+passes (``sphfv.core.specialise.namespace``); the formulas are in ``vila.py``'s
+docstring and docs/theory.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+equation = riemann = reconstruction = kernel = None  # bound per specialisation
+HAS_SOURCE = False  # bound per specialisation: the equation has a source term
+CONSISTENT = True  # bound per specialisation: the form of the scheme (chi = 1)
+CLOSED = False  # bound per specialisation: the closed geometry's corrected areas
+# How the particles move (their velocity w_i): a run-time setting of the flux pass
+# (settings[0]), not a compile-time constant, so that the three motions share one
+# compiled loop.
+LAGRANGIAN, EULERIAN, SHIFTED = 0, 1, 2
+# Bound per specialisation: the reconstruction's time quadrature of the pair flux
+# (weights, and the column offset of each time node's data); one node for all but ADER.
+TIME_WEIGHTS = (1.0,)
+TIME_STRIDE = 0
+
+# Free edges of the closed geometry: a particle is on one when one of the cones of
+# half-angle 45 degrees around the directions of {-1, 0, 1}^d (2 in 1D, 8 in 2D, 26 in
+# 3D) holds none of its kernel neighbours; bound per specialisation (CONES = 0: no
+# free edges).
+CONES = 0
+CONE_AXES = np.zeros((0, 1))
+CONE_COSINE = np.cos(np.pi / 4.0)
+
+
+def cone_axes(dimension: int) -> np.ndarray:
+    """The unit vectors along the non-zero directions of {-1, 0, 1}^d, (3^d - 1, d)."""
+    axes = np.array([v for v in np.ndindex(*(3,) * dimension) if any(c != 1 for c in v)],
+                    float) - 1.0
+    return axes / np.linalg.norm(axes, axis=1)[:, None]
+
+
+
+# Columns of the fields array: the volume, then (bound per specialisation) the closed
+# geometry's correction lambda_i (d columns) and its free-edge mark (1 on a free edge,
+# else 0), the reconstruction's data, and for shifted motion the shifting velocity
+# (d columns, last: the other columns do not depend on the motion).
+VOLUME = 0
+CORRECTION = 1
+EDGE = 1
+RECONSTRUCTION = 1
+SHIFT = 1
+
+
+@njit(cache=True)
+def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus, q_plus,
+              w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
+    nvar = flux.shape[0]
+    d = normal.shape[0]
+    volume_i = fields[i, VOLUME]
+    volume_j = fields[j, VOLUME]
+    # The pair's area A_ij = |A_ij| m_ij; the accumulators hold A_ij / V_i for i and
+    # A_ji / V_j = -A_ij / V_j for j (the particle terms multiply by the volume).
+    direction = vector if CLOSED else normal
+    if CLOSED:
+        area2 = 0.0
+        for a in range(d):
+            direction[a] = (2.0 * volume_i * volume_j * grad_w * normal[a]
+                            + fields[i, CORRECTION + a] - fields[j, CORRECTION + a])
+            area2 += direction[a] * direction[a]
+        area = np.sqrt(area2)
+        inverse = 1.0 / area if area > 0.0 else 0.0
+        for a in range(d):
+            direction[a] *= inverse
+        weight_i = area / volume_i
+        weight_j = -area / volume_j
+    else:
+        weight_i = 2.0 * volume_j * grad_w
+        weight_j = -2.0 * volume_i * grad_w
+    motion = settings[0]
+    shifting = 0.0
+    if motion == SHIFTED:
+        for a in range(d):
+            shifting += 0.5 * (fields[i, SHIFT + a] + fields[j, SHIFT + a]) * direction[a]
+    speed = 0.0
+    for k in range(len(TIME_WEIGHTS)):
+        column = RECONSTRUCTION + k * TIME_STRIDE
+        reconstruction.midpoint_state(fields, column, i, normal, 0.5 * r, params,
+                                      q_minus, w_minus)
+        reconstruction.midpoint_state(fields, column, j, normal, -0.5 * r, params,
+                                      q_plus, w_plus)
+        # The interface moves with the mean of the two particles' velocities w: the
+        # reconstructed fluid velocities (eq. 9), plus the shifting velocities.
+        frame = 0.0
+        if motion != EULERIAN:
+            equation.velocity(q_minus, w_minus, params, scratch_minus)
+            equation.velocity(q_plus, w_plus, params, scratch_plus)
+            for a in range(d):
+                frame += 0.5 * (scratch_minus[a] + scratch_plus[a]) * direction[a]
+            frame += shifting
+        s = riemann.numerical_flux(q_minus, w_minus, q_plus, w_plus, direction, frame,
+                                   params, scratch_minus, scratch_plus, flux)
+        speed = max(speed, s)
+        # Written, not accumulated, at the first time node: with one node (all but
+        # ADER) the pair is then as cheap as without the quadrature.
+        factor_i = TIME_WEIGHTS[k] * weight_i
+        factor_j = TIME_WEIGHTS[k] * weight_j
+        for v in range(nvar):
+            out_i[v] = (out_i[v] if k > 0 else 0.0) + factor_i * flux[v]
+            out_j[v] = (out_j[v] if k > 0 else 0.0) + factor_j * flux[v]
+        out_i[nvar] = (out_i[nvar] if k > 0 else 0.0) + factor_i * frame
+        out_j[nvar] = (out_j[nvar] if k > 0 else 0.0) + factor_j * frame
+    for a in range(d):
+        out_i[nvar + 1 + a] = weight_i * direction[a]
+        out_j[nvar + 1 + a] = weight_j * direction[a]
+    return speed
+
+
+@njit(cache=True)
+def vila_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity, flux,
+                  source, gradient_sum, dpositions, dvolumes, dextensive):
+    nvar = q.shape[0]
+    d = gradient_sum.shape[0]
+    for v in range(nvar):
+        q[v] = conserved[i, v]
+    equation.cons2prim(q, params, w)
+    motion = settings[0]
+    if motion == EULERIAN:
+        for a in range(d):
+            velocity[a] = 0.0
+    else:
+        equation.velocity(q, w, params, velocity)
+    for a in range(d):
+        if motion == SHIFTED:
+            velocity[a] += fields[i, SHIFT + a]
+        dpositions[i, a] = velocity[a]
+        gradient_sum[a] = accumulated[nvar + 1 + a]
+    volume = fields[i, VOLUME]
+    divergence = accumulated[nvar]
+    # The consistent form's H_i term is, with the closed geometry, the flux of the
+    # particle's own state through its boundary face -sum_j A_ij (transmissive), on the
+    # free edge only: elsewhere the areas are closed.
+    if CONSISTENT or (CLOSED and fields[i, EDGE] > 0.0):
+        equation.flux(q, w, gradient_sum, params, flux)
+        transport = 0.0
+        for a in range(d):
+            transport += velocity[a] * gradient_sum[a]
+        for v in range(nvar):
+            dextensive[i, v] = -volume * (accumulated[v] - (flux[v] - q[v] * transport))
+        dvolumes[i] = volume * (divergence - transport)
+    else:
+        for v in range(nvar):
+            dextensive[i, v] = -volume * accumulated[v]
+        dvolumes[i] = volume * divergence
+    if HAS_SOURCE:
+        equation.source(q, w, params, source)
+        for v in range(nvar):
+            dextensive[i, v] += volume * source[v]
+
+
+@njit(cache=True)
+def _repulsion(coefficient, r, spacing, h):
+    """``1 + R (W(r) / W(dp))^4``: Lind et al.'s (2012) close-pair factor with
+    Monaghan's (2000) exponent; pairs closer than the particle spacing dp push apart
+    more than the plain gradient of C would (1 where W(dp) = 0)."""
+    reference = kernel.shape(spacing / h)
+    if reference <= 0.0:
+        return 1.0
+    return 1.0 + coefficient * (kernel.shape(r / h) / reference) ** 4
+
+
+@njit(cache=True)
+def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus,
+                  q_plus, w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
+    """The kernel areas' sums per unit volume: ``sum_j 2 V_j grad_i W_ij`` (d),
+    ``sum_j 2 V_j |grad_i W_ij|``, the kernel sum ``sum_j V_j W_ij`` and the shifting
+    gradient ``sum_j V_j (1 + R (W_ij / W(dp_i))^4) grad_i W_ij`` (d), ``dp_i = V_i^(1/d)``
+    (fields: volume, smoothing length; settings: kappa, shifting coefficient, the kernel
+    sum below which shifting is off, R)."""
+    d = normal.shape[0]
+    volume_i = fields[i, VOLUME]
+    volume_j = fields[j, VOLUME]
+    hij = 0.5 * (fields[i, 1] + fields[j, 1])
+    value = settings[0] * kernel.shape(r / hij) / hij ** d
+    repulsion_i = _repulsion(settings[3], r, volume_i ** (1.0 / d), hij)
+    repulsion_j = _repulsion(settings[3], r, volume_j ** (1.0 / d), hij)
+    for a in range(d):
+        out_i[a] = 2.0 * volume_j * grad_w * normal[a]
+        out_j[a] = -2.0 * volume_i * grad_w * normal[a]
+        out_i[d + 2 + a] = repulsion_i * volume_j * grad_w * normal[a]
+        out_j[d + 2 + a] = -repulsion_j * volume_i * grad_w * normal[a]
+    out_i[d] = 2.0 * volume_j * grad_w
+    out_j[d] = 2.0 * volume_i * grad_w
+    out_i[d + 1] = volume_j * value
+    out_j[d + 1] = volume_i * value
+    # normal points from i to j: j lies in i's cone k, i in j's cone k with -normal.
+    for k in range(CONES):
+        cosine = 0.0
+        for a in range(d):
+            cosine += normal[a] * CONE_AXES[k, a]
+        out_i[2 * d + 2 + k] = 1.0 if cosine >= CONE_COSINE else 0.0
+        out_j[2 * d + 2 + k] = 1.0 if -cosine >= CONE_COSINE else 0.0
+    return 0.0
+
+
+@njit(cache=True)
+def geometry_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
+                      flux, source, gradient_sum, closure, area, shift):
+    """Per particle: ``closure[i] = sum_j A_ij / V_i`` (d), ``area[i] = sum_j |A_ij| / V_i``,
+    the shifting velocity ``shift[i, :d]``, the kernel sum ``shift[i, d]``
+    = ``C_i = sum_j V_j W_ij`` (itself included) and ``shift[i, d + 1]`` = 1 where one of
+    the CONES cones around i holds no neighbour (a free edge), else 0 (settings as
+    ``geometry_pair``'s)."""
+    nvar = q.shape[0]
+    d = gradient_sum.shape[0]
+    for a in range(d):
+        closure[i, a] = accumulated[a]
+    area[i] = accumulated[d]
+    for v in range(nvar):
+        q[v] = conserved[i, v]
+    equation.cons2prim(q, params, w)
+    equation.velocity(q, w, params, velocity)
+    magnitude = 0.0
+    for a in range(d):
+        magnitude += velocity[a] * velocity[a]
+    h = fields[i, 1]
+    concentration = (accumulated[d + 1]
+                     + fields[i, VOLUME] * settings[0] * kernel.shape(0.0) / h ** d)
+    # Shifting (Lind et al. 2012, as a velocity): w_i - v_i = -beta h_i |v_i| grad C_i,
+    # off where the kernel support is truncated (a free edge), where it would push the
+    # edge particles out.
+    factor = 0.0
+    if concentration >= settings[2]:
+        factor = -settings[1] * h * np.sqrt(magnitude)
+    for a in range(d):
+        shift[i, a] = factor * accumulated[d + 2 + a]
+    shift[i, d] = concentration
+    empty = 0.0
+    for k in range(CONES):
+        if accumulated[2 * d + 2 + k] == 0.0:
+            empty = 1.0
+    shift[i, d + 1] = empty
+
+
+@njit(cache=True)
+def quality_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus, q_plus,
+                 w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
+    """The scheme's pair area A_ij (fields: volume, the correction lambda (d columns);
+    settings: 1.0 if closed): sums of A_ij, of A_ij (x) (x_j - x_i) and of |A_ij|."""
+    d = normal.shape[0]
+    volume_i = fields[i, VOLUME]
+    volume_j = fields[j, VOLUME]
+    magnitude = 0.0
+    for a in range(d):
+        vector[a] = 2.0 * volume_i * volume_j * grad_w * normal[a]
+        if settings[0] > 0.0:
+            vector[a] += fields[i, 1 + a] - fields[j, 1 + a]
+        magnitude += vector[a] * vector[a]
+        out_i[a] = vector[a]
+        out_j[a] = -vector[a]
+    for a in range(d):
+        for b in range(d):
+            # A_ji (x) (x_i - x_j) = A_ij (x) (x_j - x_i): the same for both.
+            out_i[d + a * d + b] = vector[a] * r * normal[b]
+            out_j[d + a * d + b] = vector[a] * r * normal[b]
+    out_i[d + d * d] = np.sqrt(magnitude)
+    out_j[d + d * d] = np.sqrt(magnitude)
+    return 0.0
+
+
+@njit(cache=True)
+def quality_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
+                     flux, source, gradient_sum, closure, area, reproduction):
+    d = gradient_sum.shape[0]
+    for a in range(d):
+        closure[i, a] = accumulated[a]
+        for b in range(d):
+            reproduction[i, a * d + b] = accumulated[d + a * d + b]
+    area[i] = accumulated[d + d * d]
+
+
+@njit(cache=True)
+def volume_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus, q_plus,
+                w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
+    """The kernel sum ``sum_j W(r_ij, h_ij)`` over the neighbours (fields: volume,
+    smoothing length; settings: kappa)."""
+    hij = 0.5 * (fields[i, 1] + fields[j, 1])
+    value = settings[0] * kernel.shape(r / hij) / hij ** normal.shape[0]
+    out_i[0] = value
+    out_j[0] = value
+    return 0.0
+
+
+@njit(cache=True)
+def volume_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
+                    flux, source, gradient_sum, dpositions, volumes, dextensive):
+    """``volumes[i] = 1 / sum_j W(r_ij, h_ij)``, the particle itself included."""
+    h = fields[i, 1]
+    volumes[i] = 1.0 / (accumulated[0] + settings[0] * kernel.shape(0.0) / h ** gradient_sum.shape[0])
+
+
+@njit(cache=True)
+def divergence_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus,
+                    q_plus, w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
+    """(u_j - u_i) . grad_i W_ij, weighted by V_j for i and by V_i for j (fields: volume,
+    then the d components of u)."""
+    difference = 0.0
+    for a in range(normal.shape[0]):
+        difference += (fields[j, 1 + a] - fields[i, 1 + a]) * normal[a]
+    out_i[0] = fields[j, VOLUME] * grad_w * difference
+    out_j[0] = fields[i, VOLUME] * grad_w * difference
+    return 0.0
+
+
+@njit(cache=True)
+def divergence_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
+                        flux, source, gradient_sum, dpositions, dvolumes, dextensive):
+    dvolumes[i] = accumulated[0]
