@@ -64,6 +64,15 @@ def neighbourhood(state, boundary: Boundary, search: PairSearch, smoothing_lengt
     return Neighbourhood(particles, h, neighbours, counts)
 
 
+def cell_order(state, search: PairSearch, smoothing_length: np.ndarray,
+               support: float) -> np.ndarray | None:
+    """The permutation that sorts ``state``'s particles by the cells of the neighbour
+    search with reach ``support * max h`` (a stable sort), or None for fewer than two."""
+    if state.size < 2:
+        return None
+    return search.cell_order(state.positions, support * float(smoothing_length.max()))
+
+
 class PairPass:
     """One pass over the pairs: the pair template specialised for ``interaction`` (a
     namespace with compiled ``pair`` and ``particle``) with ``accumulators`` sums per

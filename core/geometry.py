@@ -106,9 +106,20 @@ def _residual(offsets, columns, x, b, unknown, out):
     return largest
 
 
+@njit(cache=True)
+def _store(out, s0, s1, s2):
+    """``out[:DIM] = (s0, s1, s2)[:DIM]``: the per-component sums of a parallel
+    reduction (numba reduces scalars, not array slots)."""
+    out[0] = s0
+    if DIM > 1:
+        out[1] = s1
+    if DIM > 2:
+        out[2] = s2
+
+
 @njit(cache=True, parallel=True)
 def _dots(x, y, out):
-    """``out[a] = sum_i x[i, a] y[i, a]`` (numba reduces scalars, not array slots)."""
+    """``out[a] = sum_i x[i, a] y[i, a]``."""
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
@@ -118,11 +129,7 @@ def _dots(x, y, out):
             s1 += x[i, 1] * y[i, 1]
         if DIM > 2:
             s2 += x[i, 2] * y[i, 2]
-    out[0] = s0
-    if DIM > 1:
-        out[1] = s1
-    if DIM > 2:
-        out[2] = s2
+    _store(out, s0, s1, s2)
 
 
 @njit(cache=True, parallel=True)
@@ -145,11 +152,7 @@ def _product(offsets, columns, direction, unknown, product, pap):
             s1 += direction[i, 1] * product[i, 1]
         if DIM > 2:
             s2 += direction[i, 2] * product[i, 2]
-    pap[0] = s0
-    if DIM > 1:
-        pap[1] = s1
-    if DIM > 2:
-        pap[2] = s2
+    _store(pap, s0, s1, s2)
 
 
 @njit(cache=True, parallel=True)
@@ -172,11 +175,7 @@ def _update(x, residual, direction, product, rr, pap, rr_new):
             s1 += residual[i, 1] * residual[i, 1]
         if DIM > 2:
             s2 += residual[i, 2] * residual[i, 2]
-    rr_new[0] = s0
-    if DIM > 1:
-        rr_new[1] = s1
-    if DIM > 2:
-        rr_new[2] = s2
+    _store(rr_new, s0, s1, s2)
     return largest
 
 

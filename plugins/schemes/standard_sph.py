@@ -68,7 +68,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ...core.driver import PairPass, neighbourhood
+from ...core.driver import PairPass, cell_order, neighbourhood
 from ...core.errors import ConfigError
 from ...core.hookspecs import hookimpl
 from ...core.interfaces import PluginParameters, Scheme
@@ -230,10 +230,8 @@ class StandardSPH(Scheme):
 
     def spatial_order(self, state):
         """Particles sorted by the cells of the neighbour search (a stable sort)."""
-        if state.size < 2:
-            return None
-        h = self.smoothing_length(state.volumes)
-        return self.search.cell_order(state.positions, self.kernel.support * float(h.max()))
+        return cell_order(state, self.search, self.smoothing_length(state.volumes),
+                          self.kernel.support)
 
     def _particle_data(self, state):
         """Ghosts, pairs and the fields of every local and ghost particle (the

@@ -33,7 +33,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ...core.errors import ConfigError
-from ...core.driver import PairPass, neighbourhood
+from ...core.driver import PairPass, cell_order, neighbourhood
 from ...core.geometry import Closure
 from ...core.hookspecs import hookimpl
 from ...core.interfaces import PairContext, PluginParameters, Reconstruction, Scheme
@@ -208,10 +208,8 @@ class Vila(Scheme):
 
     def spatial_order(self, state):
         """Particles sorted by the cells of the neighbour search (a stable sort)."""
-        if state.size < 2:
-            return None
-        h = self.smoothing_length(state.volumes)
-        return self.search.cell_order(state.positions, self.kernel.support * float(h.max()))
+        return cell_order(state, self.search, self.smoothing_length(state.volumes),
+                          self.kernel.support)
 
     def _fields_buffer(self, m: int, columns: int) -> np.ndarray:
         """The flux pass's fields (M, F), kept between evaluations."""
@@ -222,18 +220,18 @@ class Vila(Scheme):
     def geometry(self, hood):
         """The kernel areas' sums of the local particles of ``hood``: ``closure (N, d)``
         = ``sum_j A_ij / V_i``, ``area (N,)`` = ``sum_j |A_ij| / V_i``, the shifting
-        velocity ``shift (N, d)``, the kernel sum ``C (N,)`` = ``sum_j V_j W_ij`` and the
-        particles with an empty cone ``(N,)`` (closed geometry with free edges)."""
+        velocity ``shift (N, d)`` and the particles with an empty cone ``(N,)`` (closed
+        geometry with free edges)."""
         n, d = hood.size, self.dimension
         fields = np.empty((hood.extended_size, 2))
         fields[:, VOLUME] = hood.particles.volumes
         fields[:, 1] = hood.smoothing_length
         settings = (self.kappa, self.parameters.shifting, self.parameters.free_surface,
                     self.parameters.shifting_repulsion)
-        closure, area, shift = np.empty((n, d)), np.empty(n), np.empty((n, d + 2))
+        closure, area, shift = np.empty((n, d)), np.empty(n), np.empty((n, d + 1))
         self._geometry_pass.run(hood, fields, settings, self.params, hood.particles.conserved,
                                 closure, area, shift)
-        return closure, area, shift[:, :d], shift[:, d], shift[:, d + 1] > 0.0
+        return closure, area, shift[:, :d], shift[:, d] > 0.0
 
     def geometry_quality(self, state) -> dict[str, np.ndarray]:
         """The scheme's pair areas A_ij at ``state``, per local particle:
@@ -264,7 +262,7 @@ class Vila(Scheme):
         free-edge marks ``(N,)`` (None and none marked for the kernel geometry), and
         the shifting velocity ``(N, d)``."""
         n = state.size
-        closure, area, shift, _, empty = self.geometry(hood)
+        closure, area, shift, empty = self.geometry(hood)
         edge = np.zeros(n, np.bool_)
         if not self.closed:
             return None, edge, shift

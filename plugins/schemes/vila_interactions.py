@@ -209,10 +209,10 @@ def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_
 def geometry_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
                       flux, source, gradient_sum, closure, area, shift):
     """Per particle: ``closure[i] = sum_j A_ij / V_i`` (d), ``area[i] = sum_j |A_ij| / V_i``,
-    the shifting velocity ``shift[i, :d]``, the kernel sum ``shift[i, d]``
-    = ``C_i = sum_j V_j W_ij`` (itself included) and ``shift[i, d + 1]`` = 1 where one of
-    the CONES cones around i holds no neighbour (a free edge), else 0 (settings as
-    ``geometry_pair``'s)."""
+    the shifting velocity ``shift[i, :d]`` and ``shift[i, d]`` = 1 where one of the
+    CONES cones around i holds no neighbour (a free edge), else 0 (settings as
+    ``geometry_pair``'s; the kernel sum ``C_i = sum_j V_j W_ij``, itself included,
+    switches shifting off)."""
     nvar = q.shape[0]
     d = gradient_sum.shape[0]
     for a in range(d):
@@ -236,12 +236,11 @@ def geometry_particle(conserved, fields, settings, params, i, accumulated, q, w,
         factor = -settings[1] * h * np.sqrt(magnitude)
     for a in range(d):
         shift[i, a] = factor * accumulated[d + 2 + a]
-    shift[i, d] = concentration
     empty = 0.0
     for k in range(CONES):
         if accumulated[2 * d + 2 + k] == 0.0:
             empty = 1.0
-    shift[i, d + 1] = empty
+    shift[i, d] = empty
 
 
 @njit(cache=True)
