@@ -12,6 +12,7 @@ the series with its times.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import re
@@ -33,35 +34,46 @@ def snapshot_name(index: int) -> str:
     return f"snapshot_{index:04d}.h5"
 
 
+def snapshot_image(snapshot: Snapshot) -> bytes:
+    """The bytes of one snapshot file, built in memory. write_snapshot_file then writes
+    them with plain writes, so that a full disk or a file-size limit fails there, as an
+    OSError with its errno (ENOSPC, EFBIG): inside HDF5 the same failure surfaces as a
+    RuntimeError, tracebacks printed by h5py's finalisers, and a crash at exit."""
+    buffer = io.BytesIO()
+    with h5py.File(buffer, "w") as f:
+        state = snapshot.state
+        f.create_dataset("position", data=state.positions)
+        f.create_dataset("volume", data=state.volumes)
+        f.create_dataset("conserved", data=state.conserved)
+        f.create_dataset("id", data=state.ids)
+        group = f.create_group("primitive")
+        for k, name in enumerate(snapshot.primitive_variables):
+            group.create_dataset(name, data=snapshot.primitives[:, k])
+        if snapshot.derived:
+            derived = f.create_group("derived")
+            for name, values in snapshot.derived.items():
+                derived.create_dataset(name, data=values)
+        f.attrs["time"] = state.time
+        f.attrs["step"] = state.step
+        f.attrs["index"] = snapshot.index
+        f.attrs["variables"] = list(snapshot.variables)
+        f.attrs["primitive_variables"] = list(snapshot.primitive_variables)
+        f.attrs["config"] = snapshot.config_json
+        for key, value in snapshot.attributes.items():
+            f.attrs[key] = value
+    return buffer.getvalue()
+
+
 def write_snapshot_file(path: Path, snapshot: Snapshot) -> None:
     """Write one snapshot to ``path`` atomically (temporary file, then rename)."""
     path.parent.mkdir(parents=True, exist_ok=True)
+    image = snapshot_image(snapshot)
     # Created with mode 0666 less the umask, as any file the user writes (mkstemp's 0600
     # would not honour it); the random part keeps concurrent writers apart.
     temporary = str(path.parent / f"{path.name}{os.urandom(8).hex()}.tmp")
-    os.close(os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
     try:
-        with h5py.File(temporary, "w") as f:
-            state = snapshot.state
-            f.create_dataset("position", data=state.positions)
-            f.create_dataset("volume", data=state.volumes)
-            f.create_dataset("conserved", data=state.conserved)
-            f.create_dataset("id", data=state.ids)
-            group = f.create_group("primitive")
-            for k, name in enumerate(snapshot.primitive_variables):
-                group.create_dataset(name, data=snapshot.primitives[:, k])
-            if snapshot.derived:
-                derived = f.create_group("derived")
-                for name, values in snapshot.derived.items():
-                    derived.create_dataset(name, data=values)
-            f.attrs["time"] = state.time
-            f.attrs["step"] = state.step
-            f.attrs["index"] = snapshot.index
-            f.attrs["variables"] = list(snapshot.variables)
-            f.attrs["primitive_variables"] = list(snapshot.primitive_variables)
-            f.attrs["config"] = snapshot.config_json
-            for key, value in snapshot.attributes.items():
-                f.attrs[key] = value
+        with open(temporary, "xb") as stream:
+            stream.write(image)
         os.replace(temporary, path)
     except BaseException:
         if os.path.exists(temporary):
@@ -164,12 +176,14 @@ class HDF5(Writer):
     def write(self, snapshot, name=None):
         directory = Path(self.directory)
         path = directory / (snapshot_name(snapshot.index) if name is None else name + self.suffix)
+        failed = path
         try:
             write_snapshot_file(path, snapshot)
             if name is None:
                 self._entries[snapshot.index] = (
                     path.name, snapshot.state.time, snapshot.state.size,
                     snapshot.state.dimension, snapshot.primitive_variables)
+                failed = directory / "snapshots.xdmf"
                 write_xdmf(directory, [self._entries[k] for k in sorted(self._entries)])
         except OSError as error:
             # Files reach their names complete (renamed from a temporary), so the series
@@ -177,8 +191,8 @@ class HDF5(Writer):
             series = self.series(str(directory))
             kept = (f"the last complete snapshot is {series[max(series)]}" if series
                     else "no snapshot was written")
-            raise OutputError(f"writing {str(path)!r} failed: {error.strerror or error}; "
-                              f"{kept}") from None
+            reason = " ".join(str(error.strerror or error).split())
+            raise OutputError(f"writing {str(failed)!r} failed: {reason}; {kept}") from None
         return str(path)
 
     @classmethod
