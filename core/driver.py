@@ -1,11 +1,12 @@
 """The pair-loop driver: what every pass over the particle pairs of a scheme shares.
 
 A scheme supplies compiled ``pair`` and ``particle`` functions (the interface of
-``sphfv.core.pairs``) and the per-particle ``fields`` they read; the driver finds the
-ghosts and the neighbour pairs (:func:`neighbourhood`), specialises the pair template
-once per interaction (:class:`PairPass`), keeps its work arrays between evaluations,
-cuts the particles into chunks for numba's threads, and runs both passes: the pair
-sums, then the particle terms that write the scheme's outputs.
+``sphfv.core.pairs``) and the named columns (:class:`~sphfv.core.columns.Columns`) of
+the per-particle ``fields`` they read; the driver finds the ghosts and the neighbour
+pairs (:func:`neighbourhood`), specialises the pair template once per interaction with
+the columns bound as constants (:class:`PairPass`), keeps its work arrays between
+evaluations, cuts the particles into chunks for numba's threads, and runs both passes:
+the pair sums, then the particle terms that write the scheme's outputs.
 """
 
 from __future__ import annotations
@@ -15,10 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import pairs
+from .columns import Columns
 from .interfaces import Boundary, ExtendedParticles
 from .records import of_locals
 from .neighbours import PairSearch
-from .specialise import Namespace, namespace, specialise
+from .specialise import namespace, specialise
 from .threads import chunk_count
 
 
@@ -75,17 +77,23 @@ def cell_order(state, search: PairSearch, smoothing_length: np.ndarray,
 
 
 class PairPass:
-    """One pass over the pairs: the pair template specialised for ``interaction`` (a
-    namespace with compiled ``pair`` and ``particle``) with ``accumulators`` sums per
-    particle, for ``equation`` in ``dimension`` dimensions with ``kernel``.
+    """One pass over the pairs: the pair template specialised for the compiled ``pair``
+    and ``particle`` of ``functions``, which read the per-particle ``columns`` (bound as
+    constants in capitals, with the namespaces and constants of ``bound``), with
+    ``accumulators`` sums per particle, for ``equation`` in ``dimension`` dimensions
+    with ``kernel``.
 
     ``key`` tells apart passes whose interactions come from the same file and bind the
     same names (the specialisation hashes the sources, not which function is which)."""
 
-    def __init__(self, interaction: Namespace, accumulators: int, *, equation, kernel,
-                 dimension: int, key: tuple = ()):
+    def __init__(self, functions: dict, columns: Columns, accumulators: int, *,
+                 equation, kernel, dimension: int, bound: dict | None = None,
+                 key: tuple = ()):
+        self.columns = columns
         self.accumulators = accumulators
         self.kappa = kernel.normalisation(dimension)
+        interaction = namespace("interaction", functions, **columns.constants(),
+                                **(bound or {}))
         self.loops = specialise(
             pairs, {"interaction": interaction,
                     "kernel": namespace("kernel", kernel.compiled_functions(),
@@ -94,6 +102,18 @@ class PairPass:
             key=(equation.specialisation_key(), *key))
         self._partial = np.empty((0, 0, accumulators))
         self._partial_speed = np.empty((0, 0))
+        self._fields = np.empty((0, columns.size))
+
+    def fields(self, m: int) -> np.ndarray:
+        """Rows ``(m, columns.size)`` for the fields of M particles, kept between
+        evaluations (their contents are the caller's to fill)."""
+        if self._fields.shape[0] < m:
+            self._fields = np.empty((m, self.columns.size))
+        return self._fields[:m]
+
+    def block(self, fields: np.ndarray, name: str) -> np.ndarray:
+        """The columns of block ``name`` of ``fields``."""
+        return self.columns.block(fields, name)
 
     def _work(self, chunks: int, n: int):
         """The per-chunk sums, kept between evaluations (fresh arrays cost their page

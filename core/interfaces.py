@@ -23,15 +23,17 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from numba import njit
 
+from .columns import Columns
 from .plugin import Plugin, PluginParameters
 from .records import (Domain, ExtendedParticles, InitialParticles, Midpoints, PairContext,
                       Reconstructed, Snapshot)
+from .specialise import Namespace, namespace
 from .surroundings import Boundary, Callback, Case, Writer
 
 # One module to import every interface and record from; the boundary, case, writer and
 # callback interfaces live in surroundings.py, the records in records.py, the base in
 # plugin.py.
-__all__ = ["Boundary", "Callback", "Case", "Domain", "Equation", "ExtendedParticles",
+__all__ = ["Boundary", "Callback", "Case", "Columns", "Domain", "Equation", "ExtendedParticles",
            "InitialParticles", "Kernel", "MidpointStates", "Midpoints", "PairContext",
            "Plugin", "PluginParameters", "ReconstructingScheme", "Reconstructed",
            "Reconstruction", "RiemannSolver", "Scheme", "Snapshot", "TimeIntegrator",
@@ -233,16 +235,23 @@ class MidpointStates(ABC):
     The compiled function ``midpoint_state(fields, column, i, normal, distance, params,
     q_out, w_out)`` reads particle i's data from ``fields[i, column:]`` (``columns``
     numbers) and writes its conserved ``(nvar,)`` and primitive ``(nprim,)`` state at
-    ``r_i + distance * normal``. The particle index may be signed (int64) or unsigned
-    (uint64: the pair loop passes j so): index with it, do no arithmetic on it (numba
-    makes mixed signed and unsigned integers float64).
+    ``r_i + distance * normal``. The row is declared by ``layout``, whose blocks' first
+    columns it reads as constants (``fields[i, column + OWN_CONSERVED + v]``). The
+    particle index may be signed (int64) or unsigned (uint64: the pair loop passes j
+    so): index with it, do no arithmetic on it (numba makes mixed signed and unsigned
+    integers float64).
     """
 
     compiled_names: ClassVar[tuple[str, ...]] = ("midpoint_state",)
 
     @abstractmethod
+    def layout(self, equation: Equation) -> Columns:
+        """The named columns of a particle's data at one time node (its blocks' first
+        columns are bound into the compiled functions, core/columns.py)."""
+
     def columns(self, equation: Equation) -> int:
-        """Numbers of data per particle."""
+        """Numbers of data per particle: the layout once per time node."""
+        return self.layout(equation).size * len(self.time_quadrature()[0])
 
     def time_quadrature(self) -> tuple[tuple[float, ...], int]:
         """Weights of the time quadrature of the pair fluxes and the column offset of
@@ -254,8 +263,18 @@ class MidpointStates(ABC):
         return {name: getattr(self, name) for name in self.compiled_names}
 
     def compiled_constants(self, equation: Equation, dimension: int) -> dict[str, Any]:
-        """Constants the compiled functions read as globals (frozen when compiled)."""
+        """Constants the compiled functions read as globals (frozen when compiled),
+        besides the layout's."""
         return {}
+
+    def compiled_namespace(self, equation: Equation, dimension: int,
+                           equation_namespace: Namespace) -> Namespace:
+        """The compiled functions bound to ``equation_namespace`` (``equation``'s), the
+        compiled constants and the layout's columns."""
+        return namespace("reconstruction", self.compiled_functions(),
+                         equation=equation_namespace,
+                         **self.compiled_constants(equation, dimension),
+                         **self.layout(equation).constants())
 
 
 class Reconstruction(Plugin, MidpointStates):

@@ -69,14 +69,19 @@ def configuration(*, case: Choice | None = None, equation: Choice | None = None,
     their own sections; a plugin class must be the one registered under its name."""
     registry = registry or default_registry()
     raw: dict[str, Any] = {}
-    given = [case, equation, kernel, riemann, reconstruction, scheme, integrator]
+    given = {"case": case, "equation": equation, "kernel": kernel, "riemann": riemann,
+             "reconstruction": reconstruction, "scheme": scheme, "integrator": integrator}
     if isinstance(output, Choice):
-        given.append(output)
+        given["output"] = output
     elif output is not None:
         raw["output"] = dict(output)
-    for choice in given:
-        if choice is not None:
-            _place(choice, raw, registry)
+    for keyword, choice in given.items():
+        if choice is None:
+            continue
+        if not isinstance(choice, Choice):
+            raise ConfigError(f"{keyword}=: expected a plugin's configure(...), got "
+                              f"{type(choice).__name__}")
+        _place(choice, raw, registry)
     if domain is not None:
         raw["domain"] = {**dict(domain), **raw.get("domain", {})}
     if limits is not None:

@@ -59,6 +59,7 @@ from numba.core.dispatcher import Dispatcher
 from numba.core.extending import _Intrinsic
 
 from .cache import trusted_directory
+from .compiled_names import check_names
 
 _modules: dict[str, types.ModuleType] = {}
 # Per process: a file's hash (the first one read stands for the code imported), the
@@ -106,6 +107,7 @@ def _inline_copy(function: Any, extra_globals: dict[str, Any], memo: dict, sourc
         return memo[key]
     namespace = dict(python.__globals__)
     namespace.update(extra_globals)
+    check_names(python, namespace, extra_globals)
     copy = types.FunctionType(python.__code__, namespace, python.__name__,
                               python.__defaults__, python.__closure__)
     copy.__qualname__ = python.__qualname__

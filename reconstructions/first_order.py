@@ -9,16 +9,17 @@ import numpy as np
 from numba import njit
 
 from ..core.hookspecs import hookimpl
-from ..core.interfaces import PairContext, Reconstruction
+from ..core.interfaces import Columns, PairContext, Reconstruction
+
+OWN_CONSERVED = OWN_PRIMITIVE = 0  # bound per specialisation: FirstOrder.layout
 
 
 @njit(cache=True)
 def constant_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out):
-    nvar = q_out.shape[0]
-    for v in range(nvar):
-        q_out[v] = fields[i, column + v]
+    for v in range(q_out.shape[0]):
+        q_out[v] = fields[i, column + OWN_CONSERVED + v]
     for v in range(w_out.shape[0]):
-        w_out[v] = fields[i, column + nvar + v]
+        w_out[v] = fields[i, column + OWN_PRIMITIVE + v]
 
 
 class FirstOrder(Reconstruction):
@@ -29,13 +30,13 @@ class FirstOrder(Reconstruction):
 
     degree = 0
 
-    def columns(self, equation) -> int:
-        return equation.nvar + equation.nprim
+    def layout(self, equation) -> Columns:
+        return Columns(own_conserved=equation.nvar, own_primitive=equation.nprim)
 
     def prepare(self, context: PairContext, out: np.ndarray) -> None:
-        nvar = context.equation.nvar
-        out[:, :nvar] = context.conserved
-        context.primitives(context.conserved, out[:, nvar:])
+        layout = self.layout(context.equation)
+        layout.block(out, "own_conserved")[:] = context.conserved
+        context.primitives(context.conserved, layout.block(out, "own_primitive"))
 
 
 @hookimpl

@@ -29,7 +29,7 @@ from numba import njit
 from pydantic import Field
 
 from ..core.hookspecs import hookimpl
-from ..core.interfaces import PairContext, PluginParameters, Reconstruction
+from ..core.interfaces import Columns, PairContext, PluginParameters, Reconstruction
 from ..core.neighbours import StencilSearch
 from ..core.state import particle_spacing
 from ..core.specialise import specialise
@@ -40,6 +40,19 @@ equation = None  # bound per specialisation
 DIM = ORDER = NCOEF = 0
 PRIMITIVE = False
 POSITIVE = (0,)  # indices of the positive primitives, bound per specialisation
+# Bound per specialisation: the first columns of the blocks of a particle's row
+# (midpoint_layout).
+SCALE = OWN_CONSERVED = OWN_PRIMITIVE = BOUNDS = COEFFICIENTS = 0
+
+
+def midpoint_layout(equation, coefficients: int) -> Columns:
+    """A particle's row for polynomial midpoint states: the scale of its offsets (h_mls,
+    or the ADER element's half-width), its own state (conserved, primitive: the
+    fallback of a rejected midpoint state), the admissible range of the positive
+    primitives (lower, upper per primitive) and ``coefficients`` polynomial
+    coefficients; shared by MLS-WENO and the ADER predictor."""
+    return Columns(scale=1, own_conserved=equation.nvar, own_primitive=equation.nprim,
+                   bounds=2 * len(equation.positive_primitives), coefficients=coefficients)
 
 
 @njit(cache=True, inline="always")
@@ -87,13 +100,11 @@ def keep_within_bounds(fields, i, bounds, positive, own_q, own_w, q_out, w_out):
 
 @njit(cache=True)
 def mls_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out):
-    nvar = q_out.shape[0]
-    nprim = w_out.shape[0]
-    h = fields[i, column]
-    own_q = column + 1
-    own_w = own_q + nvar
-    bounds = own_w + nprim
-    coefficients = bounds + 2 * len(POSITIVE)
+    h = fields[i, column + SCALE]
+    own_q = column + OWN_CONSERVED
+    own_w = column + OWN_PRIMITIVE
+    bounds = column + BOUNDS
+    coefficients = column + COEFFICIENTS
     x = distance * normal[0] / h
     y = distance * normal[1] / h if DIM > 1 else 0.0
     if PRIMITIVE:
@@ -151,9 +162,8 @@ class MLSWENO(Reconstruction):
 
     def admissible_range(self, fields, equation, positive):
         mine = tuple(int(k) for k in self._positive(equation))
-        start = 1 + equation.nvar + equation.nprim
         columns = [mine.index(k) for k in positive]
-        bounds = fields[:, start:start + 2 * len(mine)]
+        bounds = self.layout(equation).block(fields, "bounds")
         return (np.ascontiguousarray(bounds[:, [2 * c for c in columns]]),
                 np.ascontiguousarray(bounds[:, [2 * c + 1 for c in columns]]))
 
@@ -173,10 +183,9 @@ class MLSWENO(Reconstruction):
         return np.array([equation.primitive_variables.index(name)
                          for name in equation.positive_primitives], np.int64)
 
-    def columns(self, equation):
-        ncoef = self.coefficient_count(equation.dimension)
-        bounds = 2 * len(equation.positive_primitives)
-        return 1 + equation.nvar + equation.nprim + bounds + ncoef * self._reconstructed(equation)
+    def layout(self, equation) -> Columns:
+        return midpoint_layout(equation, self.coefficient_count(equation.dimension)
+                               * self._reconstructed(equation))
 
     def scale(self, volumes: np.ndarray, dimension: int) -> np.ndarray:
         """h_mls = sigma_mls V^(1/d), (M,)."""
@@ -225,7 +234,7 @@ class MLSWENO(Reconstruction):
 
     def prepare(self, context: PairContext, out):
         equation = context.equation
-        nvar, nprim, n = equation.nvar, equation.nprim, context.n_local
+        n = context.n_local
         dimension = context.positions.shape[1]
         primitive = context.primitives(context.conserved)
         values = primitive if self.primitive(equation) else context.conserved
@@ -238,14 +247,14 @@ class MLSWENO(Reconstruction):
         self.fit_module(dimension).local_bounds(primitive, positive,
                                                 self.parameters.bounds_relaxation, n,
                                                 *lists, lower, upper)
-        out[:, 0] = self.scale(context.volumes, dimension)
-        out[:, 1:1 + nvar] = context.conserved
-        out[:, 1 + nvar:1 + nvar + nprim] = primitive
-        bounds = out[:, 1 + nvar + nprim:1 + nvar + nprim + 2 * positive.size]
-        block = out[:, 1 + nvar + nprim + 2 * positive.size:]
+        layout = self.layout(equation)
+        layout.block(out, "scale")[:, 0] = self.scale(context.volumes, dimension)
+        layout.block(out, "own_conserved")[:] = context.conserved
+        layout.block(out, "own_primitive")[:] = primitive
+        bounds = layout.block(out, "bounds")
         bounds[:, 0::2] = context.of_locals(lower)
         bounds[:, 1::2] = context.of_locals(upper)
-        block[:] = context.of_locals(coefficients)
+        layout.block(out, "coefficients")[:] = context.of_locals(coefficients)
 
 
 @hookimpl

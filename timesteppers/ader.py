@@ -33,6 +33,7 @@ from ..core.interfaces import (MidpointStates, Midpoints, PluginParameters,
 from ..core.particles import ParticleKernels
 from ..core.specialise import namespace, specialise
 from ..core.state import ParticleState, combine
+from ..reconstructions.mls_weno import midpoint_layout
 from . import space_time
 
 
@@ -77,21 +78,18 @@ class SpaceTimePredictor(MidpointStates):
         self.positive = tuple(equation.primitive_variables.index(name)
                               for name in equation.positive_primitives)
 
-    def block_columns(self) -> int:
-        """Predictor data per particle and time block (the layout
-        ``space_time.predicted_midpoint_state`` reads): half-width l, the fallback state
-        (conserved, primitive), the admissible range of the positive primitives, then per
-        variable the coefficients of the predictor in monomials of the centred offset
-        ``(x - x_i(t)) / l`` (``x^a y^b`` at ``a + (M+1) b``)."""
-        eq = self.equation
-        return 1 + eq.nvar + eq.nprim + 2 * len(self.positive) + eq.nvar * (self.order + 1) ** self.dimension
-
-    def columns(self, equation):
-        return self.block_columns() * (self.order + 1 if self.gauss else 1)
+    def layout(self, equation):
+        """Predictor data per particle and time node (what
+        ``space_time.predicted_midpoint_state`` reads): the row of MLS-WENO with the
+        element's half-width l as the scale and, per variable, the coefficients of the
+        predictor in monomials of the centred offset ``(x - x_i(t)) / l`` (``x^a y^b``
+        at ``a + (M+1) b``)."""
+        return midpoint_layout(equation, equation.nvar * (self.order + 1) ** self.dimension)
 
     def compiled_constants(self, equation, dimension):
         return {"DIM": dimension, "NVAR": equation.nvar, "NPRIM": equation.nprim,
                 "ORDER": self.order, "POSITIVE": self.positive, "GAUSS": self.gauss,
+                "BLOCK": self.layout(equation).size,
                 "NSPATIAL": (self.order + 1) ** dimension,
                 "STRIDE": tuple((self.order + 1) ** a for a in range(dimension)),
                 **self.tables}
@@ -99,7 +97,7 @@ class SpaceTimePredictor(MidpointStates):
     def time_quadrature(self):
         if not self.gauss:
             return (1.0,), 0
-        return tuple(float(w) for w in self.tables["WEIGHTS"]), self.block_columns()
+        return tuple(float(w) for w in self.tables["WEIGHTS"]), self.layout(self.equation).size
 
 
 @dataclass
@@ -187,12 +185,11 @@ class ADER(TimeIntegrator):
         predictor = SpaceTimePredictor(equation, dimension, degree,
                                        self.parameters.flux_average == "gauss")
         equation_ns = namespace("equation", equation.compiled_functions())
-        reconstruction_ns = namespace(
-            "reconstruction", reconstruction.compiled_functions(), equation=equation_ns,
-            **reconstruction.compiled_constants(equation, dimension))
+        reconstruction_ns = reconstruction.compiled_namespace(equation, dimension, equation_ns)
         loops = specialise(space_time, {"equation": equation_ns,
                                         "reconstruction": reconstruction_ns},
                            {**predictor.compiled_constants(equation, dimension),
+                            **predictor.layout(equation).constants(),
                             "HAS_SOURCE": equation.has_source},
                            key=equation.specialisation_key())
         self._bound = (scheme, predictor, loops, ParticleKernels(equation))

@@ -5,8 +5,10 @@ Bound per specialisation: ``equation`` and ``reconstruction`` (namespaces of com
 functions), ``DIM``, ``NVAR``, ``NPRIM``, the degree ``ORDER`` = M and the tables of
 ``sphfv.timesteppers.ader.GaussLegendre`` (``NODES``, ``MONOMIAL``,
 ``DERIVATIVE``, ``PICARD``, ``WEIGHTS``, ``CENTRE``, ``CENTRE_DERIVATIVE``), the indices
-``POSITIVE`` of the positive primitives, ``HAS_SOURCE`` and ``GAUSS`` (store every time
-node instead of the time average).
+``POSITIVE`` of the positive primitives, ``HAS_SOURCE``, ``GAUSS`` (store every time
+node instead of the time average) and the columns of a particle's row
+(``sphfv.reconstructions.mls_weno.midpoint_layout``: ``SCALE``, ``OWN_CONSERVED``,
+``OWN_PRIMITIVE``, ``BOUNDS``, ``COEFFICIENTS``; ``BLOCK`` columns per time node).
 
 Particle i's element is the square ``x_i(t) + l_i [-1, 1]^d`` translating with the
 particle's velocity ``v_i`` at t^n, ``x_i(t) = x_i^n + v_i (t - t^n)``; reference
@@ -49,6 +51,7 @@ PICARD = np.zeros((1, 1))
 WEIGHTS = np.zeros(1)
 CENTRE = np.zeros(1)
 CENTRE_DERIVATIVE = np.zeros(1)
+SCALE = OWN_CONSERVED = OWN_PRIMITIVE = BOUNDS = COEFFICIENTS = BLOCK = 0
 
 
 @njit(cache=True, inline="always")
@@ -83,15 +86,14 @@ def predicted_midpoint_state(fields, column, i, normal, distance, params, q_out,
     centre: the time average (or, with GAUSS, one time node: the block at ``column``),
     replaced by particle i's state at t^n where its density or pressure leaves the
     reconstruction's admissible range (the a-posteriori order reduction of MLS-WENO)."""
-    scale = distance / fields[i, column]
-    own_q = column + 1
-    own_w = own_q + NVAR
-    bounds = own_w + NPRIM
-    coefficients = bounds + 2 * len(POSITIVE)
+    scale = distance / fields[i, column + SCALE]
+    own_q = column + OWN_CONSERVED
+    own_w = column + OWN_PRIMITIVE
+    bounds = column + BOUNDS
     x = scale * normal[0]
     y = scale * normal[1] if DIM > 1 else 0.0
     z = scale * normal[2] if DIM > 2 else 0.0
-    monomial_sum(fields, i, coefficients, x, y, z, q_out)
+    monomial_sum(fields, i, column + COEFFICIENTS, x, y, z, q_out)
     equation.cons2prim(q_out, params, w_out)
     keep_within_bounds(fields, i, bounds, POSITIVE, own_q, own_w, q_out, w_out)
 
@@ -227,7 +229,6 @@ def predict(nodes, velocity, half_width, conserved, primitives, lower, upper, dt
     nspatial = NSPATIAL
     n_local = nodes.shape[0]
     blocks = npoints if GAUSS else 1
-    width = rows.shape[1] // blocks
     chunks = min(n_local, 64)
     for c in prange(chunks):
         state = np.empty((npoints, nspatial, NVAR))
@@ -346,17 +347,16 @@ def predict(nodes, velocity, half_width, conserved, primitives, lower, upper, dt
                         falling[m] = min(falling[m], moved)
                         rising[m] = max(rising[m], moved)
             for b in range(blocks):
-                start = b * width
-                rows[i, start] = half_width[i]
+                start = b * BLOCK
+                rows[i, start + SCALE] = half_width[i]
                 for v in range(NVAR):
-                    rows[i, start + 1 + v] = conserved[i, v]
+                    rows[i, start + OWN_CONSERVED + v] = conserved[i, v]
                 for v in range(NPRIM):
-                    rows[i, start + 1 + NVAR + v] = primitives[i, v]
-                bounds = start + 1 + NVAR + NPRIM
+                    rows[i, start + OWN_PRIMITIVE + v] = primitives[i, v]
                 for m in range(len(POSITIVE)):
-                    rows[i, bounds + 2 * m] = lower[i, m] + falling[m]
-                    rows[i, bounds + 2 * m + 1] = upper[i, m] + rising[m]
-                first = bounds + 2 * len(POSITIVE)
+                    rows[i, start + BOUNDS + 2 * m] = lower[i, m] + falling[m]
+                    rows[i, start + BOUNDS + 2 * m + 1] = upper[i, m] + rising[m]
+                first = start + COEFFICIENTS
                 for s in range(nspatial):
                     for v in range(NVAR):
                         monomials[s, v] = state[b, s, v] if GAUSS else average[s, v]

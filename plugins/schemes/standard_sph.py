@@ -69,6 +69,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
+from ...core.columns import Columns
 from ...core.driver import PairPass, cell_order, neighbourhood
 from ...core.errors import ConfigError
 from ...core.hookspecs import hookimpl
@@ -87,15 +88,16 @@ KAPPA = 1.0  # bound per specialisation: the kernel's normalisation in DIM dimen
 # eta^2 / h_ij^2 in mu_ij: keeps mu bounded for close pairs (Monaghan 1992).
 ETA2 = 0.01
 
-# Columns of the fields array: one row per local or ghost particle.
-VOLUME, MASS, SMOOTHING, DENSITY, PRESSURE, SOUND, VELOCITY = range(7)
+# Bound per specialisation: the first columns of the blocks of the fields, one row per
+# local or ghost particle (StandardSPH.columns).
+VOLUME = MASS = SMOOTHING_LENGTH = DENSITY = PRESSURE = SOUND = VELOCITY = 0
 
 
 @njit(cache=True)
 def density_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus,
                  q_plus, w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
     """m_j W_ij to i's density sum, m_i W_ij to j's (W_ij at h_ij, the same for both)."""
-    hij = 0.5 * (fields[i, SMOOTHING] + fields[j, SMOOTHING])
+    hij = 0.5 * (fields[i, SMOOTHING_LENGTH] + fields[j, SMOOTHING_LENGTH])
     weight = KAPPA * kernel.shape(r / hij) / hij ** DIM
     out_i[0] = fields[j, MASS] * weight
     out_j[0] = fields[i, MASS] * weight
@@ -109,7 +111,7 @@ def density_particle(conserved, fields, settings, params, i, accumulated, q, w, 
     for v in range(q.shape[0]):
         q[v] = conserved[i, v]
     if SUMMATION:
-        h = fields[i, SMOOTHING]
+        h = fields[i, SMOOTHING_LENGTH]
         rho = accumulated[0] + fields[i, MASS] * KAPPA * kernel.shape(0.0) / h ** DIM
         scale = rho / q[0]
         for v in range(q.shape[0]):
@@ -145,7 +147,7 @@ def force_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_min
     sound = 0.5 * (fields[i, SOUND] + fields[j, SOUND])
     viscosity = 0.0
     if vn > 0.0:
-        hij = 0.5 * (fields[i, SMOOTHING] + fields[j, SMOOTHING])
+        hij = 0.5 * (fields[i, SMOOTHING_LENGTH] + fields[j, SMOOTHING_LENGTH])
         mu = -hij * r * vn / (r * r + ETA2 * hij * hij)
         viscosity = (beta * mu - alpha * sound) * mu / (0.5 * (fields[i, DENSITY]
                                                               + fields[j, DENSITY]))
@@ -222,14 +224,15 @@ class StandardSPH(Scheme):
                          SUMMATION=self.summation, ENERGY=energy, DIM=dimension,
                          KAPPA=self.kappa)
         self.nacc = dimension + (2 if energy else 1)
+        # The particle pass of the density fills the columns the forces read.
+        columns = Columns(volume=1, mass=1, smoothing_length=1, density=1, pressure=1,
+                          sound=1, velocity=dimension)
         self.density_pass = PairPass(
-            namespace("interaction", {"pair": density_pair, "particle": density_particle},
-                      **bound), 1, equation=equation, kernel=kernel, dimension=dimension)
+            {"pair": density_pair, "particle": density_particle}, columns, 1, bound=bound,
+            equation=equation, kernel=kernel, dimension=dimension)
         self.force_pass = PairPass(
-            namespace("interaction", {"pair": force_pair, "particle": force_particle},
-                      **bound), self.nacc, equation=equation, kernel=kernel,
-            dimension=dimension)
-        self._fields = np.empty((0, 0))
+            {"pair": force_pair, "particle": force_particle}, columns, self.nacc,
+            bound=bound, equation=equation, kernel=kernel, dimension=dimension)
 
     def smoothing_length(self, volumes):
         return self.parameters.sigma * particle_spacing(volumes, self.dimension)
@@ -248,12 +251,11 @@ class StandardSPH(Scheme):
         ext = hood.particles
         m = hood.extended_size
         searched = time.perf_counter()
-        if self._fields.shape[0] < m:
-            self._fields = np.empty((m, VELOCITY + self.dimension))
-        fields = self._fields[:m]
-        fields[:, VOLUME] = ext.volumes
-        fields[:, MASS] = ext.volumes * ext.conserved[:, 0]
-        fields[:, SMOOTHING] = hood.smoothing_length
+        fields = self.density_pass.fields(m)
+        block = self.density_pass.block
+        block(fields, "volume")[:, 0] = ext.volumes
+        block(fields, "mass")[:, 0] = ext.volumes * ext.conserved[:, 0]
+        block(fields, "smoothing_length")[:, 0] = hood.smoothing_length
         if self.summation:
             density, density_speed = self.density_pass.pair_sums(hood, fields, self.settings,
                                                                  self.params)
@@ -272,7 +274,8 @@ class StandardSPH(Scheme):
         """Primitive variables (N, nprim) as the forces see them: in the summation form
         with the summation density and the state's specific velocity and energy; in the
         continuity form the state's own."""
-        density = self._particle_data(state)[1][:state.size, DENSITY]
+        fields = self._particle_data(state)[1]
+        density = self.density_pass.block(fields, "density")[:state.size, 0]
         scale = density / state.conserved[:, 0]
         return self.particle_kernels.primitives(state.conserved * scale[:, None])
 

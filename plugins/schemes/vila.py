@@ -32,6 +32,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
+from ...core.columns import Columns
 from ...core.errors import ConfigError
 from ...core.driver import PairPass, cell_order, neighbourhood
 from ...core.geometry import Closure
@@ -42,7 +43,7 @@ from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace
 from ...core.state import Derivatives, particle_spacing
-from .vila_interactions import (EULERIAN, LAGRANGIAN, SHIFTED, VOLUME, cone_axes,
+from .vila_interactions import (EULERIAN, LAGRANGIAN, SHIFTED, cone_axes,
                                 divergence_pair, divergence_particle, geometry_pair,
                                 geometry_particle, quality_pair, quality_particle,
                                 vila_pair, vila_particle, volume_pair, volume_particle)
@@ -118,9 +119,6 @@ class Vila(ReconstructingScheme):
         self.free_edges = domain is None or not all(domain.periodic)
         self.motion = {"lagrangian": LAGRANGIAN, "eulerian": EULERIAN,
                        "shifted": SHIFTED}[parameters.motion]
-        self.correction_column = 1
-        self.edge_column = self.correction_column + dimension
-        self.reconstruction_column = self.correction_column + (dimension + 1 if self.closed else 0)
         equation_ns = namespace("equation", equation.compiled_functions())
         kernel_ns = namespace("kernel", kernel.compiled_functions(),
                               **kernel.compiled_constants(dimension))
@@ -128,51 +126,47 @@ class Vila(ReconstructingScheme):
         self._riemann_ns = namespace("riemann", riemann.compiled_functions(), equation=equation_ns,
                                      **riemann.compiled_constants(dimension))
         # The flux pass of each source of midpoint states (the reconstruction, and any
-        # an integrator supplies), with the column where its shifting velocity goes.
-        self._flux_passes: dict[object, tuple[PairPass, int]] = {}
+        # an integrator supplies).
+        self._flux_passes: dict[object, PairPass] = {}
         self._flux_pass(reconstruction)
         self._geometry_pass = None
         if self.closed or self.motion == SHIFTED:
             axes = cone_axes(dimension) if self.closed and self.free_edges else np.zeros((0, dimension))
-            self._geometry_pass = self._pair_pass(namespace(
-                "interaction", {"pair": geometry_pair, "particle": geometry_particle},
-                equation=equation_ns, kernel=kernel_ns, CONES=axes.shape[0], CONE_AXES=axes),
-                2 * dimension + 2 + axes.shape[0])
+            self._geometry_pass = self._pair_pass(
+                {"pair": geometry_pair, "particle": geometry_particle},
+                Columns(volume=1, smoothing_length=1), 2 * dimension + 2 + axes.shape[0],
+                equation=equation_ns, kernel=kernel_ns, CONES=axes.shape[0], CONE_AXES=axes)
         self.closure = Closure(dimension, parameters.closure_tolerance,
                                parameters.closure_iterations) if self.closed else None
         self._divergence_pass = None
         self._quality_pass = None
         self._volume_pass = None
-        self._fields = np.empty((0, 0))
 
-    def _pair_pass(self, interaction, accumulators: int) -> PairPass:
-        return PairPass(interaction, accumulators, equation=self.equation, kernel=self.kernel,
-                        dimension=self.dimension)
+    def _pair_pass(self, functions: dict, columns: Columns, accumulators: int,
+                   **bound) -> PairPass:
+        return PairPass(functions, columns, accumulators, bound=bound, equation=self.equation,
+                        kernel=self.kernel, dimension=self.dimension)
 
-    def _flux_pass(self, states) -> tuple[PairPass, int]:
+    def _flux_pass(self, states) -> PairPass:
         """The pair-flux pass between the midpoint states ``states`` (a MidpointStates:
-        the reconstruction or an integrator's), and the column of the shifting velocity
-        behind their data; compiled once per source."""
+        the reconstruction or an integrator's); compiled once per source."""
         cached = self._flux_passes.get(states)
         if cached is not None:
             return cached
-        equation, dimension = self.equation, self.dimension
+        equation, d = self.equation, self.dimension
         consistent = not self.closed and self.parameters.form != "conservative"
         time_weights, time_stride = states.time_quadrature()
-        midpoints = namespace("reconstruction", states.compiled_functions(),
-                              equation=self._equation_ns,
-                              **states.compiled_constants(equation, dimension))
-        shift_column = self.reconstruction_column + states.columns(equation)
-        interaction = namespace("interaction", {"pair": vila_pair, "particle": vila_particle},
-                                TIME_WEIGHTS=time_weights, TIME_STRIDE=time_stride,
-                                HAS_SOURCE=equation.has_source, CONSISTENT=consistent,
-                                CLOSED=self.closed, CORRECTION=self.correction_column,
-                                EDGE=self.edge_column, SHIFT=shift_column,
-                                RECONSTRUCTION=self.reconstruction_column,
-                                equation=self._equation_ns, riemann=self._riemann_ns,
-                                reconstruction=midpoints)
-        cached = self._flux_passes[states] = (
-            self._pair_pass(interaction, equation.nvar + 1 + dimension), shift_column)
+        # The shifting velocity last: the other columns do not depend on the motion.
+        columns = Columns(volume=1, correction=d if self.closed else 0,
+                          edge=1 if self.closed else 0,
+                          reconstruction=states.columns(equation),
+                          shift=d if self.motion == SHIFTED else 0)
+        cached = self._flux_passes[states] = self._pair_pass(
+            {"pair": vila_pair, "particle": vila_particle}, columns, equation.nvar + 1 + d,
+            TIME_WEIGHTS=time_weights, TIME_STRIDE=time_stride,
+            HAS_SOURCE=equation.has_source, CONSISTENT=consistent, CLOSED=self.closed,
+            equation=self._equation_ns, riemann=self._riemann_ns,
+            reconstruction=states.compiled_namespace(equation, d, self._equation_ns))
         return cached
 
     def _neighbourhood(self, state, margin: float | None = None):
@@ -187,16 +181,17 @@ class Vila(ReconstructingScheme):
         them); exact for linear fields on a complete kernel support."""
         if self._divergence_pass is None:
             self._divergence_pass = self._pair_pass(
-                namespace("interaction", {"pair": divergence_pair,
-                                          "particle": divergence_particle}), 1)
+                {"pair": divergence_pair, "particle": divergence_particle},
+                Columns(volume=1, velocity=self.dimension), 1)
         n = state.size
         hood = self._neighbourhood(state)
         ext = hood.particles
-        fields = np.empty((hood.extended_size, 1 + self.dimension))
-        fields[:, VOLUME] = ext.volumes
-        fields[:, 1:] = ext.conserved[:, list(columns)]
+        divergence_pass = self._divergence_pass
+        fields = divergence_pass.fields(hood.extended_size)
+        divergence_pass.block(fields, "volume")[:, 0] = ext.volumes
+        divergence_pass.block(fields, "velocity")[:] = ext.conserved[:, list(columns)]
         divergence = np.empty(n)
-        self._divergence_pass.run(hood, fields, (), self.params, state.conserved,
+        divergence_pass.run(hood, fields, (), self.params, state.conserved,
                                   np.empty((n, self.dimension)), divergence,
                                   np.empty((n, self.equation.nvar)))
         return divergence
@@ -207,14 +202,15 @@ class Vila(ReconstructingScheme):
                                    self.reconstruction.stencil_radius(state.volumes,
                                                                       self.dimension))
         h = ext.of_locals(self.smoothing_length(state.volumes))
-        column = self.reconstruction_column
-        fields = np.empty((ext.volumes.shape[0], column + self.reconstruction.columns(self.equation)))
-        fields[:, VOLUME] = ext.volumes
+        columns = self._flux_pass(self.reconstruction).columns
+        fields = np.empty((ext.volumes.shape[0], columns.size))
+        columns.block(fields, "volume")[:, 0] = ext.volumes
+        column = columns.start("reconstruction")
         no_pairs = np.empty((0, 0), np.int64)
         context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, ext.source,
                               no_pairs, np.empty(0, np.int64), self.equation,
                               self.particles.primitives)
-        self.reconstruction.prepare(context, fields[:, column:])
+        self.reconstruction.prepare(context, columns.block(fields, "reconstruction"))
         return Reconstructed(ext, fields, column)
 
     def smoothing_length(self, volumes):
@@ -225,11 +221,13 @@ class Vila(ReconstructingScheme):
         return cell_order(state, self.search, self.smoothing_length(state.volumes),
                           self.kernel.support)
 
-    def _fields_buffer(self, m: int, columns: int) -> np.ndarray:
-        """The flux pass's fields (M, F), kept between evaluations."""
-        if self._fields.shape[0] < m or self._fields.shape[1] != columns:
-            self._fields = np.empty((m, columns))
-        return self._fields[:m]
+    @staticmethod
+    def _kernel_fields(pair_pass: PairPass, hood) -> np.ndarray:
+        """The fields (volume, smoothing length) of a pass over the kernel sums."""
+        fields = pair_pass.fields(hood.extended_size)
+        pair_pass.block(fields, "volume")[:, 0] = hood.particles.volumes
+        pair_pass.block(fields, "smoothing_length")[:, 0] = hood.smoothing_length
+        return fields
 
     def geometry(self, hood):
         """The kernel areas' sums of the local particles of ``hood``: ``closure (N, d)``
@@ -237,9 +235,7 @@ class Vila(ReconstructingScheme):
         velocity ``shift (N, d)`` and the particles with an empty cone ``(N,)`` (closed
         geometry with free edges)."""
         n, d = hood.size, self.dimension
-        fields = np.empty((hood.extended_size, 2))
-        fields[:, VOLUME] = hood.particles.volumes
-        fields[:, 1] = hood.smoothing_length
+        fields = self._kernel_fields(self._geometry_pass, hood)
         settings = (self.kappa, self.parameters.shifting, self.parameters.free_surface,
                     self.parameters.shifting_repulsion)
         closure, area, shift = np.empty((n, d)), np.empty(n), np.empty((n, d + 1))
@@ -255,16 +251,19 @@ class Vila(ReconstructingScheme):
         particles on a free edge (closed geometry)."""
         n, d = state.size, self.dimension
         hood = self._neighbourhood(state)
-        fields = np.zeros((hood.extended_size, 1 + d))
-        fields[:, VOLUME] = hood.particles.volumes
-        edge = np.zeros(n, np.bool_)
-        if self.closed:
-            correction, edge, _ = self._correction(state, hood)
-            fields[:, 1:] = hood.of_locals(correction)
         if self._quality_pass is None:
-            self._quality_pass = self._pair_pass(namespace(
-                "interaction", {"pair": quality_pair, "particle": quality_particle}),
-                d + d * d + 1)
+            self._quality_pass = self._pair_pass(
+                {"pair": quality_pair, "particle": quality_particle},
+                Columns(volume=1, correction=d), d + d * d + 1)
+        quality_pass = self._quality_pass
+        fields = quality_pass.fields(hood.extended_size)
+        quality_pass.block(fields, "volume")[:, 0] = hood.particles.volumes
+        edge = np.zeros(n, np.bool_)
+        correction = quality_pass.block(fields, "correction")
+        correction[:] = 0.0
+        if self.closed:
+            lambdas, edge, _ = self._correction(state, hood)
+            correction[:] = hood.of_locals(lambdas)
         closure, area, reproduction = np.empty((n, d)), np.empty(n), np.empty((n, d * d))
         self._quality_pass.run(hood, fields, (1.0 if self.closed else 0.0,), self.params,
                                state.conserved, closure, area, reproduction)
@@ -291,14 +290,12 @@ class Vila(ReconstructingScheme):
     def kernel_volumes(self, state) -> np.ndarray:
         """``1 / sum_j W(r_ij, h_ij)`` (N,) at ``state`` (its volumes give h)."""
         if self._volume_pass is None:
-            self._volume_pass = self._pair_pass(namespace(
-                "interaction", {"pair": volume_pair, "particle": volume_particle},
-                kernel=self._kernel_ns), 1)
+            self._volume_pass = self._pair_pass(
+                {"pair": volume_pair, "particle": volume_particle},
+                Columns(volume=1, smoothing_length=1), 1, kernel=self._kernel_ns)
         n = state.size
         hood = self._neighbourhood(state)
-        fields = np.empty((hood.extended_size, 2))
-        fields[:, VOLUME] = hood.particles.volumes
-        fields[:, 1] = hood.smoothing_length
+        fields = self._kernel_fields(self._volume_pass, hood)
         volumes = np.empty(n)
         self._volume_pass.run(hood, fields, (self.kappa,), self.params, state.conserved,
                               np.empty((n, self.dimension)), volumes,
@@ -347,35 +344,32 @@ class Vila(ReconstructingScheme):
         n = state.size
         d = self.dimension
         states = self.reconstruction if midpoints is None else midpoints.states
-        fluxes, shift_column = self._flux_pass(states)
+        fluxes = self._flux_pass(states)
         # Supplied midpoint states need no stencil beyond the kernel support.
         margin = (self.reconstruction.stencil_radius(state.volumes, self.dimension)
                   if midpoints is None else None)
         hood = self._neighbourhood(state, margin)
         ext = hood.particles
         searched = clock()
-        fields = self._fields_buffer(hood.extended_size,
-                                     shift_column + (d if self.motion == SHIFTED else 0))
-        fields[:, VOLUME] = ext.volumes
+        fields = fluxes.fields(hood.extended_size)
+        fluxes.block(fields, "volume")[:, 0] = ext.volumes
         timings = {}
         if self._geometry_pass is not None:
             correction, edge, shift = self._correction(state, hood)
             if self.closed:
-                column = self.correction_column
-                fields[:, column:column + d] = hood.of_locals(correction)
-                fields[:, self.edge_column] = hood.of_locals(edge.astype(float))
+                fluxes.block(fields, "correction")[:] = hood.of_locals(correction)
+                fluxes.block(fields, "edge")[:, 0] = hood.of_locals(edge.astype(float))
             if self.motion == SHIFTED:
-                fields[:, shift_column:shift_column + d] = hood.of_locals(shift)
+                fluxes.block(fields, "shift")[:] = hood.of_locals(shift)
             timings["geometry"] = clock() - searched
         geometry_done = clock()
         if midpoints is None:
             context = PairContext(ext.positions, ext.volumes, ext.conserved,
                                   hood.smoothing_length, n, ext.source, hood.neighbours,
                                   hood.counts, self.equation, self.particles.primitives)
-            self.reconstruction.prepare(context,
-                                        fields[:, self.reconstruction_column:shift_column])
+            self.reconstruction.prepare(context, fluxes.block(fields, "reconstruction"))
         else:
-            fields[:, self.reconstruction_column:shift_column] = hood.of_locals(midpoints.rows)
+            fluxes.block(fields, "reconstruction")[:] = hood.of_locals(midpoints.rows)
         reconstructed = clock()
         dpositions = np.empty((n, d))
         dvolumes = np.empty(n)

@@ -43,15 +43,12 @@ def cone_axes(dimension: int) -> np.ndarray:
 
 
 
-# Columns of the fields array: the volume, then (bound per specialisation) the closed
-# geometry's correction lambda_i (d columns) and its free-edge mark (1 on a free edge,
-# else 0), the reconstruction's data, and for shifted motion the shifting velocity
-# (d columns, last: the other columns do not depend on the motion).
-VOLUME = 0
-CORRECTION = 1
-EDGE = 1
-RECONSTRUCTION = 1
-SHIFT = 1
+# Bound per specialisation: the first columns of the blocks of each pass's fields
+# (the Columns the scheme declares in vila.py): the volume; for the fluxes the closed
+# geometry's correction lambda_i (d columns), its free-edge mark (1 on a free edge,
+# else 0), the midpoint states' data and the shifting velocity (d); the smoothing
+# length of the kernel sums; the vector field of the divergence.
+VOLUME = CORRECTION = EDGE = RECONSTRUCTION = SHIFT = SMOOTHING_LENGTH = VELOCITY = 0
 
 
 @njit(cache=True)
@@ -182,7 +179,7 @@ def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_
     d = normal.shape[0]
     volume_i = fields[i, VOLUME]
     volume_j = fields[j, VOLUME]
-    hij = 0.5 * (fields[i, 1] + fields[j, 1])
+    hij = 0.5 * (fields[i, SMOOTHING_LENGTH] + fields[j, SMOOTHING_LENGTH])
     value = settings[0] * kernel.shape(r / hij) / hij ** d
     repulsion_i = _repulsion(settings[3], r, volume_i ** (1.0 / d), hij)
     repulsion_j = _repulsion(settings[3], r, volume_j ** (1.0 / d), hij)
@@ -225,7 +222,7 @@ def geometry_particle(conserved, fields, settings, params, i, accumulated, q, w,
     magnitude = 0.0
     for a in range(d):
         magnitude += velocity[a] * velocity[a]
-    h = fields[i, 1]
+    h = fields[i, SMOOTHING_LENGTH]
     concentration = (accumulated[d + 1]
                      + fields[i, VOLUME] * settings[0] * kernel.shape(0.0) / h ** d)
     # Shifting (Lind et al. 2012, as a velocity): w_i - v_i = -beta h_i |v_i| grad C_i,
@@ -255,7 +252,7 @@ def quality_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_m
     for a in range(d):
         vector[a] = 2.0 * volume_i * volume_j * grad_w * normal[a]
         if settings[0] > 0.0:
-            vector[a] += fields[i, 1 + a] - fields[j, 1 + a]
+            vector[a] += fields[i, CORRECTION + a] - fields[j, CORRECTION + a]
         magnitude += vector[a] * vector[a]
         out_i[a] = vector[a]
         out_j[a] = -vector[a]
@@ -285,7 +282,7 @@ def volume_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_mi
                 w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
     """The kernel sum ``sum_j W(r_ij, h_ij)`` over the neighbours (fields: volume,
     smoothing length; settings: kappa)."""
-    hij = 0.5 * (fields[i, 1] + fields[j, 1])
+    hij = 0.5 * (fields[i, SMOOTHING_LENGTH] + fields[j, SMOOTHING_LENGTH])
     value = settings[0] * kernel.shape(r / hij) / hij ** normal.shape[0]
     out_i[0] = value
     out_j[0] = value
@@ -296,7 +293,7 @@ def volume_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_mi
 def volume_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
                     flux, source, gradient_sum, dpositions, volumes, dextensive):
     """``volumes[i] = 1 / sum_j W(r_ij, h_ij)``, the particle itself included."""
-    h = fields[i, 1]
+    h = fields[i, SMOOTHING_LENGTH]
     volumes[i] = 1.0 / (accumulated[0] + settings[0] * kernel.shape(0.0) / h ** gradient_sum.shape[0])
 
 
@@ -307,7 +304,7 @@ def divergence_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, 
     then the d components of u)."""
     difference = 0.0
     for a in range(normal.shape[0]):
-        difference += (fields[j, 1 + a] - fields[i, 1 + a]) * normal[a]
+        difference += (fields[j, VELOCITY + a] - fields[i, VELOCITY + a]) * normal[a]
     out_i[0] = fields[j, VOLUME] * grad_w * difference
     out_j[0] = fields[i, VOLUME] * grad_w * difference
     return 0.0

@@ -130,3 +130,11 @@ def test_a_bad_key_of_a_composed_plugin_is_the_configuration_error(tmp_path):
         compose(case=Sod.configure(dx=0.02),
                 scheme=Vila.configure(reconstruction=MLSWENO.configure(order=7)),
                 integrator=ADER.configure(t_end=0.1), output={"directory": str(tmp_path)})
+
+
+@pytest.mark.parametrize("keyword", ["integrator", "scheme", "case"])
+def test_a_plugin_section_given_as_a_dict_is_refused_naming_the_keyword(keyword, tmp_path):
+    choices = dict(case=Sod.configure(dx=0.02), integrator=ADER.configure(t_end=0.1))
+    choices[keyword] = {"name": "whatever"}
+    with pytest.raises(ConfigError, match=rf"^{keyword}=: expected a plugin's configure"):
+        configuration(**choices, output={"directory": str(tmp_path)})

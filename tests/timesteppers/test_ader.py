@@ -92,9 +92,10 @@ def test_predictor_reproduces_the_exact_space_time_solution_of_advected_polynomi
     assert np.all(status == 0), iterations
 
     offsets = rng.uniform(-1.0, 1.0, (5, dimension))
-    block = predictor.block_columns()
+    layout = predictor.layout(equation)
+    block = layout.size
     spatial = npoints ** dimension
-    first = 1 + nvar + equation.nprim + 2 * positive
+    first = layout.start("coefficients")
     times = (tables["NODES"] if flux_average == "gauss" else [None])
     for b, tau in enumerate(times):
         for v in range(nvar):
@@ -267,19 +268,20 @@ def test_ader_midpoint_states_keep_every_positive_primitive_within_its_bounds(tm
     def rows(factors):
         """Predictor data: range [0.5, 2] x own value for density and pressure, and a
         constant predictor, the own primitives times ``factors`` (rho, vx, p)."""
+        layout = predictor.layout(equation)
         out = np.zeros((n, predictor.columns(equation)))
-        out[:, 0] = 0.01
-        out[:, 1:1 + nvar] = state.conserved
-        out[:, 1 + nvar:1 + nvar + nprim] = own_w
-        bounds = 1 + nvar + nprim
+        layout.block(out, "scale")[:] = 0.01
+        layout.block(out, "own_conserved")[:] = state.conserved
+        layout.block(out, "own_primitive")[:] = own_w
+        bounds = layout.block(out, "bounds")
         for m, k in enumerate(predictor.positive):
-            out[:, bounds + 2 * m] = 0.5 * own_w[:, k]
-            out[:, bounds + 2 * m + 1] = 2.0 * own_w[:, k]
-        first = bounds + 2 * len(predictor.positive)
+            bounds[:, 2 * m] = 0.5 * own_w[:, k]
+            bounds[:, 2 * m + 1] = 2.0 * own_w[:, k]
+        coefficients = layout.block(out, "coefficients")
         q = np.empty(nvar)
         for i in range(n):
             equation.prim2cons(own_w[i] * np.asarray(factors), params, q)
-            out[i, first:first + nvar * spatial:spatial] = q
+            coefficients[i, :nvar * spatial:spatial] = q
         return out
 
     normal, q_out, w_out = np.ones(1), np.empty(nvar), np.empty(nprim)
