@@ -32,8 +32,8 @@ def run(integrator: str, t_end: float, overrides, max_steps=None) -> dict:
         phases: dict[str, float] = {}
         scheme_rhs = simulation.scheme.rhs
 
-        def timed_rhs(state):
-            rate = scheme_rhs(state)
+        def timed_rhs(state, midpoints=None):
+            rate = scheme_rhs(state, midpoints)
             for key, value in rate.timings.items():
                 phases[key] = phases.get(key, 0.0) + value
             return rate

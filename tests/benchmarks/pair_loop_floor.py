@@ -83,8 +83,8 @@ def main() -> None:
     n = state.size
     hood = scheme._neighbourhood(state)
     ext, h, neighbours, counts = hood.particles, hood.smoothing_length, hood.neighbours, hood.counts
-    fields = scheme._fields[:hood.extended_size].copy()
-    fluxes, _ = scheme._flux_pass(scheme.reconstruction)
+    fluxes = scheme._flux_pass(scheme.reconstruction)
+    fields = fluxes.fields(hood.extended_size).copy()
     accumulators = fluxes.accumulators
     by_hand = specialise(
         pairs, {"interaction": namespace("interaction", {"pair": euler_2d_pair,
