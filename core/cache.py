@@ -4,7 +4,8 @@ Everything sphfv compiles is cached under one directory, ``$SPHFV_CACHE_DIR``, e
 ``$XDG_CACHE_HOME/sphfv``, else ``~/.cache/sphfv``: the generated modules in
 ``specialised/`` (core/specialise.py) and numba's cache of every compiled function,
 specialised or not, in ``numba/`` (``NUMBA_CACHE_DIR``, set by ``point_numba_here``
-when the package is imported, before numba is).
+when the package is imported, before numba is; ``numba-serial/`` for serial loops,
+``compiles_parallel``).
 
 Numba's index files (``*.nbi``) are read with pickle and the generated modules are
 imported, so whoever can write in that directory runs code in every process that uses
@@ -79,6 +80,19 @@ def trusted_directory() -> Path:
     return directory
 
 
+def compiles_parallel() -> bool:
+    """Whether the loops compile with numba's ``parallel=True`` (``prange`` over threads):
+    yes unless ``SPHFV_PARALLEL=0``. The test suite sets 0: it runs one numba thread
+    per worker anyway, and serial compilation costs about a third less (docs/
+    performance.md). Serial code caches apart, in ``numba-serial/`` and under its own
+    keys, since numba's cache does not tell the two apart."""
+    value = os.environ.get("SPHFV_PARALLEL", "1")
+    if value not in ("0", "1"):
+        raise ConfigError(f"SPHFV_PARALLEL={value!r}: expected 1 (parallel loops, the "
+                          "default) or 0 (serial)")
+    return value == "1"
+
+
 def point_numba_here() -> None:
     """Make numba cache every compiled function in ``<cache directory>/numba``.
 
@@ -87,7 +101,8 @@ def point_numba_here() -> None:
     functions are decorated as its modules are imported. A NUMBA_CACHE_DIR the user set
     is left alone. A cache directory that fails ``trusted_directory`` is left alone too:
     numba keeps its default (each module's ``__pycache__``), so nothing is loaded from
-    that directory, and the first specialisation raises the check's error.
+    that directory, and the first specialisation raises the check's error (as it does
+    for a bad SPHFV_PARALLEL).
     """
     chosen = os.environ.get("NUMBA_CACHE_DIR")
     if chosen is not None and chosen != os.environ.get(_SET_BY_SPHFV):
@@ -96,7 +111,12 @@ def point_numba_here() -> None:
         directory = trusted_directory()
     except ConfigError:
         return
-    os.environ["NUMBA_CACHE_DIR"] = os.environ[_SET_BY_SPHFV] = str(directory / "numba")
+    try:
+        parallel = compiles_parallel()
+    except ConfigError:
+        parallel = True  # what core/threads.py compiles then, until the value is refused
+    subdirectory = "numba" if parallel else "numba-serial"
+    os.environ["NUMBA_CACHE_DIR"] = os.environ[_SET_BY_SPHFV] = str(directory / subdirectory)
     # Imported already (by the user's code, before sphfv): numba reads the variable again
     # only before its next compilation, after the package's functions are decorated.
     config = sys.modules.get("numba.core.config")

@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit, prange
 
 from sphfv.core.errors import ClosureError
+from sphfv.core.threads import PARALLEL
 
 DIM = None  # bound per specialisation
 
@@ -81,7 +82,7 @@ def widen(neighbours, counts, source, n_local, marked, out):
                 out[j] = True
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def laplacian(offsets, columns, x, out):
     """``out = L x`` for ``x (N, DIM)``: ``(L x)_i = sum_j (x_i - x_j)`` over i's row."""
     for i in prange(x.shape[0]):
@@ -93,7 +94,7 @@ def laplacian(offsets, columns, x, out):
                 out[i, a] += x[i, a] - x[j, a]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def _residual(offsets, columns, x, b, unknown, out):
     """``out = -b - L x`` on the unknown particles (zero on the others) and the largest
     |component| of it."""
@@ -117,7 +118,7 @@ def _store(out, s0, s1, s2):
         out[2] = s2
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def _dots(x, y, out):
     """``out[a] = sum_i x[i, a] y[i, a]``."""
     s0 = 0.0
@@ -132,7 +133,7 @@ def _dots(x, y, out):
     _store(out, s0, s1, s2)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def _product(offsets, columns, direction, unknown, product, pap):
     """``product = L direction`` on the unknowns (zero on the held particles) and
     ``pap[a] = sum_i direction[i, a] product[i, a]``, in one parallel region."""
@@ -155,7 +156,7 @@ def _product(offsets, columns, direction, unknown, product, pap):
     _store(pap, s0, s1, s2)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def _update(x, residual, direction, product, rr, pap, rr_new):
     """The conjugate-gradient step on x and the residual, the new ``rr_new[a] =
     sum_i residual[i, a]^2``, and the largest residual component, in one parallel
@@ -179,7 +180,7 @@ def _update(x, residual, direction, product, rr, pap, rr_new):
     return largest
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def _new_direction(residual, direction, beta):
     for i in prange(residual.shape[0]):
         for a in range(DIM):

@@ -23,7 +23,7 @@ import itertools
 import numpy as np
 from numba import njit, prange
 
-from sphfv.core.threads import chunk_count
+from sphfv.core.threads import PARALLEL, chunk_count
 
 DIM = 0
 # Cells are 1/SPAN of the reach, so a particle's candidates lie in the rows of 2 SPAN + 1
@@ -33,7 +33,7 @@ DIM = 0
 SPAN = 2
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def cell_keys(positions, lower, inverse_cell, ncells, keys):
     """Linear cell index of each particle, clamped into the grid."""
     for i in prange(positions.shape[0]):
@@ -79,7 +79,7 @@ def counting_sort(keys, ncell):
     return start, order
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def sorted_positions(positions, order):
     """Positions (DIM, M) in the order ``order``: the candidates of a row of cells are
     then contiguous in memory, one array per axis."""
@@ -90,7 +90,7 @@ def sorted_positions(positions, order):
     return out
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def _cell_sorted(positions, smoothing_length, scale, local_order, ghost_order):
     """The particle index of each position in cell order (locals, then ghosts), the
     positions (DIM, M) and ``scale * smoothing_length`` (M,) in that order."""
@@ -191,7 +191,7 @@ def half_pairs_chunk(c, chunks, ordered, sorted_reach, sorted_index, n_local, nc
         counts[i] = k
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def half_pairs(chunks, positions, smoothing_length, n_local, support, ncells, keys,
                local_start, local_order, ghost_start, ghost_order, forward, rows,
                neighbours, counts):
@@ -243,7 +243,7 @@ def full_lists_chunk(c, chunks, positions, ordered, order, radius, n_local, ncel
         counts[i] = k
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def full_lists(chunks, positions, radius, n_local, ncells, keys, start, order, rows,
                neighbours, counts):
     """For each local particle i, every other particle j (local or ghost) with

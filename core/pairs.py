@@ -42,6 +42,7 @@ import numpy as np
 from numba import njit, prange
 
 from sphfv.core.scratch import scratch_vector
+from sphfv.core.threads import PARALLEL
 
 # Floating-point contraction (FMA), reciprocals and signless zeros, nothing that
 # assumes finite values: NaN still reaches the admissibility check (faster than signless
@@ -154,7 +155,7 @@ def particle_chunk(c, chunks, n_local, conserved, fields, settings, params, part
                              scratch, flux, source, vector, dpositions, dvolumes, dextensive)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def pair_sums(chunks, positions, smoothing_length, n_local, neighbours, counts, kappa,
               fields, settings, params, partial, partial_speed):
     """``pair_chunk`` for every chunk, on numba's threads."""
@@ -165,7 +166,7 @@ def pair_sums(chunks, positions, smoothing_length, n_local, neighbours, counts, 
                    counts, kappa, fields, settings, params, partial, partial_speed)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def particle_terms(chunks, n_local, conserved, fields, settings, params, partial,
                    partial_speed, speed, dpositions, dvolumes, dextensive):
     """``particle_chunk`` for every chunk, on numba's threads."""

@@ -8,17 +8,19 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from sphfv.core.threads import PARALLEL
+
 equation = None
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def primitives(conserved, params, primitive):
     """``primitive (M, nprim)`` from ``conserved (M, nvar)``."""
     for i in prange(conserved.shape[0]):
         equation.cons2prim(conserved[i], params, primitive[i])
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def conserved_from_primitives(primitive, params, conserved):
     """``conserved (M, nvar)`` from ``primitive (M, nprim)``."""
     for i in prange(primitive.shape[0]):

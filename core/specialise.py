@@ -58,7 +58,7 @@ import numpy as np
 from numba.core.dispatcher import Dispatcher
 from numba.core.extending import _Intrinsic
 
-from .cache import trusted_directory
+from .cache import compiles_parallel, trusted_directory
 from .compiled_names import check_names
 
 _modules: dict[str, types.ModuleType] = {}
@@ -306,6 +306,7 @@ def specialise(template: types.ModuleType, bindings: dict[str, Namespace],
     Returns a module object holding the template's functions; the first call of each
     compiles it (or loads it from the disk cache). Memoised within the process.
     """
+    compiles_parallel()  # a bad SPHFV_PARALLEL is refused before anything compiles
     constants = dict(constants or {})
     # Read once: the text hashed is the text copied.
     source = Path(template.__file__).read_text()

@@ -17,6 +17,7 @@ from numba import njit, prange
 
 from .errors import ConfigError
 from .interfaces import InitialParticles
+from .threads import PARALLEL
 
 
 @dataclass
@@ -98,7 +99,7 @@ def cfl_step(state: "ParticleState", speed: np.ndarray,
     return cfl * float(ratio[k]), int(state.ids[i]), tuple(float(v) for v in state.positions[i])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def _take_rows(a, order):
     out = np.empty((order.shape[0], a.shape[1]), dtype=a.dtype)
     for k in prange(order.shape[0]):
@@ -107,7 +108,7 @@ def _take_rows(a, order):
     return out
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def _combine(a, positions_a, volumes_a, conserved_a, b, positions_b, volumes_b, conserved_b,
              dt, dpositions, dvolumes, dextensive, positions_out, volumes_out, conserved_out):
     for i in prange(volumes_a.shape[0]):

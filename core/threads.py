@@ -3,12 +3,26 @@
 The loops split their particles into one chunk per thread (one chunk in all below
 ``PARALLEL_THRESHOLD`` particles) and run the chunks with numba's ``prange``; chunk c
 always covers the same particles and partial sums are added in chunk order, so the
-results do not depend on which thread ran which chunk.
+results do not depend on which thread ran which chunk, nor on whether the loops were
+compiled parallel (``PARALLEL``) or serial. The exception: the closed geometry's
+conjugate gradients (core/geometry.py) sum dot products as numba's parallel
+reductions, whose order follows the threads (round-off, tests/core/test_threads.py).
 """
 
 from __future__ import annotations
 
 import numba
+
+from .cache import compiles_parallel
+from .errors import ConfigError
+
+# The ``parallel`` flag of every chunked loop's ``njit`` (SPHFV_PARALLEL), read when the
+# loops are decorated. A bad value must not stop the package importing: the first
+# specialisation refuses it (core/specialise.py), as the CLI reports in one line.
+try:
+    PARALLEL = compiles_parallel()
+except ConfigError:
+    PARALLEL = True
 
 
 def thread_count() -> int:

@@ -19,6 +19,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from sphfv.core.threads import PARALLEL
+
 DIM = 0
 ORDER = 0
 # Reassociation lets LLVM vectorise the fits' dot products over a stencil's rows; no flag
@@ -216,7 +218,7 @@ def combine_all(fitted, smoothness, valid, weights, epsilon, exponent, out):
         combine(fitted[i], smoothness[i], valid[i], weights, epsilon, exponent, omega, out[i])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def weno_coefficients(positions, scale, values, n_local, neighbours, counts, weights,
                       epsilon, exponent, out):
     """WENO-combined coefficients of every local particle.
@@ -311,7 +313,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
 RELATIVE_FLOOR = 1e-6
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=PARALLEL)
 def local_bounds(values, columns, relaxation, n_local, neighbours, counts, lower, upper):
     """Bounds of ``values[:, columns]`` over each local particle and its stencil
     neighbours, widened by ``relaxation`` times their range plus ``RELATIVE_FLOOR``

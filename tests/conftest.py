@@ -4,6 +4,11 @@ import pytest
 
 # Installed third-party plugins must not leak into the test run.
 os.environ.setdefault("SPHFV_PLUGINS", "")
+# Serial loops (numba's parallel=False): about a third less compile time, and the
+# workers below run one numba thread each anyway. Results do not depend on it (chunks
+# are fixed by the thread count, not by who runs them): tests/core/test_threads.py
+# compares parallel and serial loops bitwise, in a process of its own.
+os.environ.setdefault("SPHFV_PARALLEL", "0")
 # Under pytest-xdist (``-n 2``, README's test command) the workers share the cores:
 # one numba thread each, since a parallel region whose threads wait for a busy core
 # stalls (the closed geometry's solve took 100 times longer on 2 threads under a load

@@ -33,6 +33,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from sphfv.core.threads import PARALLEL
 from sphfv.reconstructions.mls_weno import keep_within_bounds
 
 equation = reconstruction = None
@@ -118,7 +119,7 @@ def along_axes(matrix, values, scratch):
                 values[s, v] = scratch[s, v]
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def initial_data(fields, column, conserved, n_local, half_width, params, nodes_out,
                  velocity_out, speed_out):
     """The reconstruction at t^n at the spatial nodes of every local element,
@@ -206,7 +207,7 @@ def residual(state, frame, coefficient, dt, params, fluxes, sources, q, w, flux,
                     out[k, s, v] = out[0, s, v]
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def predict(nodes, velocity, half_width, conserved, primitives, lower, upper, dt, params,
             tolerance, max_iterations, rows, centre, divergence, iterations, status):
     """Solve every local particle's predictor and write its data for the pair loop.

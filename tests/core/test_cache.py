@@ -18,10 +18,12 @@ from pathlib import Path
 import pytest
 
 import sphfv
-from sphfv.core.cache import trusted_directory
+from sphfv.core.cache import compiles_parallel, trusted_directory
 from sphfv.core.errors import ConfigError
 
 PACKAGE = Path(sphfv.__file__).parent
+# Where numba's caches go in the cache directory: serial loops cache apart.
+NUMBA = "numba" if compiles_parallel() else "numba-serial"
 # Calls a compiled function of the package (not a specialised one) and nothing else,
 # with numba imported before sphfv, as a user's script may do.
 CALL_TAKE_ROWS = """
@@ -88,7 +90,7 @@ def test_a_run_caches_every_compiled_function_in_the_cache_directory(cold_run):
     cache, before, after = cold_run
     assert after == before, "numba files created or rewritten in the package's tree"
     indexes = list(cache.rglob("*.nbi"))
-    assert indexes and all(path.relative_to(cache).parts[0] == "numba" for path in indexes)
+    assert indexes and all(path.relative_to(cache).parts[0] == NUMBA for path in indexes)
     names = {path.name.split("-")[0] for path in indexes}
     # Module-level functions (they used to cache in core/__pycache__) and specialised ones.
     assert {"state._take_rows", "state._combine"} <= names
@@ -99,7 +101,7 @@ def test_a_run_caches_every_compiled_function_in_the_cache_directory(cold_run):
               if path.relative_to(PACKAGE).parts[0] not in ("tests", "docs")
               and not any(part.startswith(".") for part in path.relative_to(PACKAGE).parts)
               and "cache=True" in path.read_text()}
-    made = {path.name.rsplit("_", 1)[0] for path in (cache / "numba").iterdir()}
+    made = {path.name.rsplit("_", 1)[0] for path in (cache / NUMBA).iterdir()}
     assert cached and cached <= made
 
 
@@ -150,7 +152,7 @@ def test_a_planted_index_in_a_cache_others_can_write_is_never_loaded(tmp_path):
     cache, marker = tmp_path / "cache", tmp_path / "planted-code-ran"
     result = python(CALL_TAKE_ROWS, cache)
     assert result.returncode == 0, result.stderr
-    indexes = list((cache / "numba").rglob("state._take_rows-*.nbi"))
+    indexes = list((cache / NUMBA).rglob("state._take_rows-*.nbi"))
     assert indexes                          # where numba itself put it (numba imported first)
     for index in indexes:
         index.write_bytes(pickle.dumps(Planted(marker)))
@@ -208,7 +210,7 @@ def test_numba_cache_dir_is_the_users_unless_sphfv_set_it(tmp_path, inherited):
         extra["_SPHFV_NUMBA_CACHE_DIR"] = str(mine)
     result = python("import sphfv, numba; print(numba.config.CACHE_DIR)", cache, **extra)
     assert result.returncode == 0, result.stderr
-    assert result.stdout.strip() == str(cache / "numba" if inherited else mine)
+    assert result.stdout.strip() == str(cache / NUMBA if inherited else mine)
 
 
 @pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o077, 0o600)])

@@ -6,3 +6,6 @@ import os
 # on one thread and 199 s on two, on two cores under a load of 5. Set before any test
 # module imports numba.
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+# Serial loops compile faster and share the cache sphfv's own suite fills
+# (sphfv.core.cache.compiles_parallel).
+os.environ.setdefault("SPHFV_PARALLEL", "0")
