@@ -48,8 +48,10 @@ def compose(config: RunConfig, dimension: int, registry: Any) -> Components:
     reconstruction = get("reconstruction", config.reconstruction.name)(
         config.reconstruction.parameters)
     domain = domain_of(config, dimension)
-    boundary_name = "periodic" if any(domain.periodic) else config.domain.boundary
+    boundary_name = ("wall" if "wall" in domain.faces
+                     else "periodic" if any(domain.periodic) else config.domain.boundary)
     boundary = get("boundary", boundary_name)(None, domain)
+    boundary.prepare(equation)
     integrator = get("integrator", config.integrator.name)(config.integrator.parameters)
     writer = get("writer", config.output.name)(config.output.parameters,
                                                config.output.directory)
@@ -104,7 +106,35 @@ def domain_of(config: RunConfig, dimension: int) -> Domain:
             raise ConfigError("[domain] lower must be below upper on every axis")
     lower = tuple(section.lower) if section.lower is not None else None
     upper = tuple(section.upper) if section.upper is not None else None
-    return Domain(dimension, lower, upper, periodic)
+    faces = _faces(section, periodic, dimension)
+    if "wall" in faces and (lower is None or upper is None):
+        raise ConfigError("[domain] lower and upper are required with walls")
+    return Domain(dimension, lower, upper, periodic, faces)
+
+
+def _faces(section, periodic: tuple[bool, ...], dimension: int) -> tuple[str, ...]:
+    """What each face is: periodic on periodic axes, else ``faces``' entry or, without
+    one, a wall if ``boundary = "wall"`` and free otherwise."""
+    names = [f"{axis}_{side}" for axis in "xyz"[:dimension] for side in ("lower", "upper")]
+    unknown = sorted(set(section.faces) - set(names))
+    if unknown:
+        raise ConfigError(f"[domain] faces: {unknown[0]!r} is not a face of a "
+                          f"{dimension}-dimensional box ({', '.join(names)})")
+    default = "wall" if section.boundary == "wall" else "free"
+    faces = []
+    for k, name in enumerate(names):
+        given = section.faces.get(name)
+        if periodic[k // 2]:
+            if given not in (None, "periodic"):
+                raise ConfigError(f"[domain] faces.{name} = {given!r} on a periodic axis: "
+                                  f"set [domain] periodic false for that axis")
+            faces.append("periodic")
+        elif given == "periodic":
+            raise ConfigError(f"[domain] faces.{name} = 'periodic' on an axis that is not "
+                              f"periodic: mark it in [domain] periodic")
+        else:
+            faces.append(given or default)
+    return tuple(faces)
 
 
 def case_state(config: RunConfig, registry: Any):

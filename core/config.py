@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
                       field_validator)
@@ -89,7 +89,13 @@ class DomainSection(BaseModel):
     lower: list[float] | None = None
     upper: list[float] | None = None
     periodic: bool | list[bool] = False
-    boundary: str = Field("free", description="boundary plugin for the non-periodic faces")
+    boundary: str = Field("free", description="boundary plugin for the non-periodic faces "
+                                              "(free, wall, or a plugin's)")
+    faces: dict[str, Literal["free", "wall", "periodic"]] = Field(
+        default_factory=dict, description="what single faces are (x_lower, x_upper, "
+                                          "y_lower, ...): free, wall or periodic; "
+                                          "default: periodic on periodic axes, else "
+                                          "what boundary says")
 
     @field_validator("periodic", mode="before")
     @classmethod

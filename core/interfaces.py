@@ -135,6 +135,29 @@ class Equation(Plugin):
         return {}
 
     @property
+    def vectors(self) -> tuple[tuple[str, ...], ...] | None:
+        """The vector quantities among the variables, each by the names of its x, y, z
+        components (conserved or primitive variables; as many components as the
+        equation carries, which may exceed d): a wall mirrors the component along its
+        normal. None, the default: not declared, and walls refuse the equation."""
+        return None
+
+    def mirror_factors(self, signs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For mirror images with ``signs (G, d)`` (-1 along each axis an image is
+        reflected across, else 1): the factors ``(G, nvar)`` and ``(G, nprim)`` of
+        their conserved and primitive variables (``vectors``' components along those
+        axes flip sign; components beyond d and scalars do not)."""
+        conserved = np.ones((signs.shape[0], self.nvar))
+        primitive = np.ones((signs.shape[0], self.nprim))
+        for vector in self.vectors or ():
+            for axis, name in enumerate(vector[:self.dimension]):
+                for names, factors in ((self.variables, conserved),
+                                       (self.primitive_variables, primitive)):
+                    if name in names:
+                        factors[:, names.index(name)] = signs[:, axis]
+        return conserved, primitive
+
+    @property
     def nvar(self) -> int:
         return len(self.variables)
 

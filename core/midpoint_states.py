@@ -45,6 +45,16 @@ class MidpointStates(ABC):
         """Numbers of data per particle: the layout once per time node."""
         return self.layout(equation).size * len(self.time_quadrature()[0])
 
+    def mirror(self, rows: np.ndarray, signs: np.ndarray, equation: Equation) -> np.ndarray:
+        """The rows ``(G, columns)`` of particles seen in a mirror (a wall's ghosts,
+        which start as copies of their sources' rows), reflected across the axes where
+        ``signs (G, d)`` is -1 (``Equation.mirror_factors``): a new array. Default:
+        refused (ConfigError), so that walls never use rows nobody mirrored."""
+        from .errors import ConfigError
+
+        raise ConfigError(f"{type(self).__name__} does not say how its midpoint data "
+                          f"mirror at a wall (MidpointStates.mirror): walls cannot use it")
+
     def time_quadrature(self) -> tuple[tuple[float, ...], int]:
         """Weights of the time quadrature of the pair fluxes and the column offset of
         each time node's data: ``((1.0,), 0)`` for states at one time; the ADER
@@ -72,7 +82,8 @@ class MidpointStates(ABC):
 class Reconstruction(Plugin, MidpointStates):
     """States of each particle at the midpoints of its pairs, from its neighbours:
     ``prepare(context, out)`` runs once per right-hand side and writes every local and
-    ghost particle's data, ``columns(equation)`` numbers, into the rows of ``out``;
+    ghost particle's data, ``columns(equation)`` numbers, into the rows of ``out`` (a
+    ghost's row as its source's: the scheme mirrors those of walls, ``mirror``);
     ``midpoint_state`` (:class:`MidpointStates`) reads them."""
 
     @abstractmethod

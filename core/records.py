@@ -51,12 +51,15 @@ class PairContext:
 
 @dataclass(frozen=True)
 class Domain:
-    """The box of a run: ``lower``/``upper`` (d,) or None, ``periodic`` per axis."""
+    """The box of a run: ``lower``/``upper`` (d,) or None, ``periodic`` per axis, and
+    what each face is, ``faces`` (2d entries: x lower, x upper, y lower, ...; "free",
+    "periodic" or "wall")."""
 
     dimension: int
     lower: tuple[float, ...] | None
     upper: tuple[float, ...] | None
     periodic: tuple[bool, ...]
+    faces: tuple[str, ...] = ()
 
     @property
     def length(self) -> np.ndarray:
@@ -68,6 +71,9 @@ class ExtendedParticles:
     """Local particles followed by ghosts: arrays of length M = N + G.
 
     ``source (M,)`` gives the local particle each entry copies (itself for locals).
+    ``mirror (M, d)``, when a boundary makes mirror images (walls): -1 along each axis
+    the entry is reflected across, else 1; its conserved variables are mirrored so
+    already, and per-particle data taken from its source must be (``mirrored``).
     """
 
     positions: np.ndarray
@@ -75,11 +81,19 @@ class ExtendedParticles:
     conserved: np.ndarray
     source: np.ndarray
     n_local: int
+    mirror: np.ndarray | None = None
 
     def of_locals(self, values: np.ndarray) -> np.ndarray:
         """Per-particle ``values`` of the local particles (N, ...) extended to all M
         (a ghost takes its source's)."""
         return of_locals(values, self.source, self.n_local)
+
+    @property
+    def mirrored(self) -> np.ndarray:
+        """The entries that are mirror images (indices into M; none without walls)."""
+        if self.mirror is None:
+            return np.empty(0, np.int64)
+        return np.flatnonzero(np.any(self.mirror < 0.0, axis=1))
 
 @dataclass
 class InitialParticles:

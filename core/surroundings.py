@@ -18,7 +18,13 @@ if TYPE_CHECKING:
 
 
 class Boundary(Plugin):
-    """What the domain faces do: ghost particles, and wrapping of positions."""
+    """What the domain faces do: ghost particles, and wrapping of positions.
+
+    ``mirrors``: whether its ghosts may be mirror images (``ExtendedParticles.mirror``),
+    which every scheme must then reflect its per-particle data for.
+    """
+
+    mirrors: ClassVar[bool] = False
 
     def __init__(self, parameters: PluginParameters | None = None, domain: Domain | None = None):
         super().__init__(parameters)
@@ -28,6 +34,10 @@ class Boundary(Plugin):
     def extend(self, positions: np.ndarray, volumes: np.ndarray, conserved: np.ndarray,
                margin: float) -> ExtendedParticles:
         """Locals plus the ghosts within ``margin`` of the faces."""
+
+    def prepare(self, equation: "Equation") -> None:
+        """Set up for ``equation`` (called once when a run is composed); raise
+        ConfigError if the boundary cannot serve it."""
 
     def wrap(self, positions: np.ndarray) -> None:
         """Bring positions back into the domain after a step (in place)."""

@@ -118,6 +118,11 @@ class Euler(Equation):
         return ("rho", "p")
 
     @property
+    def vectors(self):
+        return (tuple(f"rho_v{axis}" for axis in AXES[:self.dimension]),
+                tuple(f"v{axis}" for axis in AXES[:self.dimension]))
+
+    @property
     def convergence_fields(self):
         # The paper's Tables 3-4 report density and velocity.
         return ("rho", "vx")

@@ -211,6 +211,12 @@ class GLMMHD(Equation):
         return ("rho", "p")
 
     @property
+    def vectors(self):
+        # psi is not mirrored: with Bn odd across a wall, the GLM equations
+        # (d_t Bn + d_n psi = 0, d_t psi + c_h^2 d_n Bn = 0) keep psi even.
+        return (("rho_vx", "rho_vy", "rho_vz"), ("vx", "vy", "vz"), ("Bx", "By", "Bz"))
+
+    @property
     def convergence_fields(self):
         # Density and velocity, as for the Euler and Tait equations.
         return ("rho", "vx")

@@ -107,6 +107,11 @@ class Tait(Equation):
         return ("rho",)
 
     @property
+    def vectors(self):
+        return (tuple(f"rho_v{axis}" for axis in AXES[:self.dimension]),
+                tuple(f"v{axis}" for axis in AXES[:self.dimension]))
+
+    @property
     def convergence_fields(self):
         # The paper's Tables 3-4 report density and velocity.
         return ("rho", "vx")

@@ -1,4 +1,5 @@
-"""Boundaries: free faces (no ghosts) and periodic faces (image ghosts)."""
+"""Boundaries: free faces (no ghosts), periodic faces (image ghosts) and slip walls
+(mirror ghosts)."""
 
 from __future__ import annotations
 
@@ -94,7 +95,66 @@ class Periodic(Boundary):
                                  np.concatenate([np.arange(n), source]), n)
 
 
+class Wall(Periodic):
+    """Slip walls at the faces ``domain.faces`` marks "wall" (periodic images on the
+    periodic axes first): every particle, local or ghost, within the margin of a wall
+    has a mirror image across it, with the components of the equation's vectors along
+    the wall's normal reflected (``Equation.vectors``: the velocity, and for GLM-MHD
+    the magnetic field). Images of images make the corners. A particle's pairs with its
+    own image exchange no mass through the wall (docs/theory.md, "Walls")."""
+
+    name = "wall"
+    mirrors = True
+
+    def __init__(self, parameters=None, domain=None):
+        super().__init__(parameters, domain)
+        faces = domain.faces or ("free",) * (2 * domain.dimension)
+        # (axis, the wall's coordinate, +1 for a lower wall and -1 for an upper one)
+        self.walls = [(k // 2, (self.lower if k % 2 == 0 else self.upper)[k // 2],
+                       1.0 if k % 2 == 0 else -1.0)
+                      for k, face in enumerate(faces) if face == "wall"]
+        self.equation = None
+
+    def prepare(self, equation):
+        if equation.vectors is None:
+            raise ConfigError(f"[domain] walls need to know which variables are vector "
+                              f"components (Equation.vectors); equation "
+                              f"'{equation.name}' does not say")
+        self.equation = equation
+
+    def wrap(self, positions):
+        super().wrap(positions)
+        # A particle that crossed a wall within a step is put back at its mirror
+        # position (its own image is the particle the wall's pairs then see).
+        for axis, plane, inward in self.walls:
+            outside = (positions[:, axis] - plane) * inward < 0.0
+            positions[outside, axis] = 2.0 * plane - positions[outside, axis]
+
+    def extend(self, positions, volumes, conserved, margin):
+        for axis, _, _ in self.walls:
+            if margin >= self.length[axis]:
+                raise ConfigError(f"the box's length {self.length[axis]:g} between walls is "
+                                  f"not larger than the interaction radius {margin:g}")
+        ext = super().extend(positions, volumes, conserved, margin)
+        points, sizes, states, source = ext.positions, ext.volumes, ext.conserved, ext.source
+        signs = np.ones_like(points)
+        for axis, plane, inward in self.walls:
+            near = np.flatnonzero((points[:, axis] - plane) * inward < margin)
+            image = points[near]
+            image[:, axis] = 2.0 * plane - image[:, axis]
+            reflection = np.ones((near.size, points.shape[1]))
+            reflection[:, axis] = -1.0
+            factors, _ = self.equation.mirror_factors(reflection)
+            points = np.concatenate([points, image])
+            sizes = np.concatenate([sizes, sizes[near]])
+            states = np.concatenate([states, states[near] * factors])
+            source = np.concatenate([source, source[near]])
+            signs = np.concatenate([signs, signs[near] * reflection])
+        return ExtendedParticles(points, sizes, states, source, ext.n_local, signs)
+
+
 @hookimpl
 def register_boundaries(register):
     register(Free)
     register(Periodic)
+    register(Wall)

@@ -35,8 +35,17 @@ class FirstOrder(Reconstruction):
 
     def prepare(self, context: PairContext, out: np.ndarray) -> None:
         layout = self.layout(context.equation)
-        layout.block(out, "own_conserved")[:] = context.conserved
-        context.primitives(context.conserved, layout.block(out, "own_primitive"))
+        local = context.conserved[:context.n_local]
+        layout.block(out, "own_conserved")[:] = context.of_locals(local)
+        layout.block(out, "own_primitive")[:] = context.of_locals(context.primitives(local))
+
+    def mirror(self, rows, signs, equation):
+        conserved, primitive = equation.mirror_factors(signs)
+        layout = self.layout(equation)
+        out = rows.copy()
+        layout.block(out, "own_conserved")[:] *= conserved
+        layout.block(out, "own_primitive")[:] *= primitive
+        return out
 
 
 @hookimpl

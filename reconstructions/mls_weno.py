@@ -55,6 +55,27 @@ def midpoint_layout(equation, coefficients: int) -> Columns:
                    bounds=2 * len(equation.positive_primitives), coefficients=coefficients)
 
 
+def mirror_midpoint_rows(rows, layout: Columns, signs, equation, exponents, primitive: bool,
+                         blocks: int = 1) -> np.ndarray:
+    """Rows of ``midpoint_layout`` (``blocks`` of them side by side, one per time node)
+    reflected across the axes where ``signs (G, d)`` is -1: the own state's vector
+    components flip, and the coefficient of monomial k of variable v (index
+    ``v * K + k``, ``exponents (K, d)`` its powers) takes the factor of v times
+    ``prod_a signs_a^(exponent_a)``. ``primitive``: the coefficients are of the
+    primitive variables, else of the conserved ones."""
+    conserved, primitives = equation.mirror_factors(signs)
+    variable = primitives if primitive else conserved
+    parity = np.prod(np.where(signs[:, None, :] < 0.0, (-1.0) ** exponents[None], 1.0), axis=2)
+    factor = (variable[:, :, None] * parity[:, None, :]).reshape(signs.shape[0], -1)
+    out = rows.copy()
+    for b in range(blocks):
+        block = out[:, b * layout.size:(b + 1) * layout.size]
+        layout.block(block, "own_conserved")[:] *= conserved
+        layout.block(block, "own_primitive")[:] *= primitives
+        layout.block(block, "coefficients")[:] *= factor
+    return out
+
+
 @njit(cache=True, inline="always")
 def _evaluate(fields, own, coefficients, i, x, y, out):
     """out[v] = u_i,v + sum_m w_m,v phi_m(x, y) from particle i's row of fields."""
@@ -187,6 +208,19 @@ class MLSWENO(Reconstruction):
         return midpoint_layout(equation, self.coefficient_count(equation.dimension)
                                * self._reconstructed(equation))
 
+    def exponents(self, dimension: int) -> np.ndarray:
+        """The powers ``(NCOEF, d)`` of the monomials in the order of the coefficients:
+        by degree, then (in 2D) ``x^(degree - b) y^b`` by b."""
+        powers = [((degree,) if dimension == 1 else (degree - b, b))
+                  for degree in range(1, self.parameters.order + 1)
+                  for b in range(1 if dimension == 1 else degree + 1)]
+        return np.array(powers, np.int64).reshape(-1, dimension)
+
+    def mirror(self, rows, signs, equation):
+        return mirror_midpoint_rows(rows, self.layout(equation), signs, equation,
+                                    self.exponents(equation.dimension),
+                                    self.primitive(equation))
+
     def scale(self, volumes: np.ndarray, dimension: int) -> np.ndarray:
         """h_mls = sigma_mls V^(1/d), (M,)."""
         return self.parameters.sigma_mls * particle_spacing(volumes, dimension)
@@ -249,8 +283,8 @@ class MLSWENO(Reconstruction):
                                                 *lists, lower, upper)
         layout = self.layout(equation)
         layout.block(out, "scale")[:, 0] = self.scale(context.volumes, dimension)
-        layout.block(out, "own_conserved")[:] = context.conserved
-        layout.block(out, "own_primitive")[:] = primitive
+        layout.block(out, "own_conserved")[:] = context.of_locals(context.conserved[:n])
+        layout.block(out, "own_primitive")[:] = context.of_locals(primitive[:n])
         bounds = layout.block(out, "bounds")
         bounds[:, 0::2] = context.of_locals(lower)
         bounds[:, 1::2] = context.of_locals(upper)

@@ -33,7 +33,7 @@ from ..core.interfaces import (MidpointStates, Midpoints, PluginParameters,
 from ..core.particles import ParticleKernels
 from ..core.specialise import namespace, specialise
 from ..core.state import ParticleState, combine
-from ..reconstructions.mls_weno import midpoint_layout
+from ..reconstructions.mls_weno import midpoint_layout, mirror_midpoint_rows
 from . import space_time
 
 
@@ -85,6 +85,14 @@ class SpaceTimePredictor(MidpointStates):
         predictor in monomials of the centred offset ``(x - x_i(t)) / l`` (``x^a y^b``
         at ``a + (M+1) b``)."""
         return midpoint_layout(equation, equation.nvar * (self.order + 1) ** self.dimension)
+
+    def mirror(self, rows, signs, equation):
+        npoints, d = self.order + 1, self.dimension
+        # Spatial node s holds the coefficient of x^a y^b z^c, s = a + (M+1) b + (M+1)^2 c.
+        exponents = np.array([[(s // npoints ** a) % npoints for a in range(d)]
+                              for s in range(npoints ** d)], np.int64)
+        return mirror_midpoint_rows(rows, self.layout(equation), signs, equation, exponents,
+                                    primitive=False, blocks=npoints if self.gauss else 1)
 
     def compiled_constants(self, equation, dimension):
         return {"DIM": dimension, "NVAR": equation.nvar, "NPRIM": equation.nprim,

@@ -229,3 +229,41 @@ def sample(x, t, left, right, gamma, x0=0.0):
     rho_r, u_r, p_r = _sample_left(-xi[~on_left], mirrored, p_star, -u_star, gamma)
     rho[~on_left], u[~on_left], p[~on_left] = rho_r, -u_r, p_r
     return rho.reshape(x.shape), u.reshape(x.shape), p.reshape(x.shape)
+
+
+def _behind_shock(rho, p, p_new, gamma):
+    """Density behind a shock into ``(rho, p)`` that raises the pressure to ``p_new``
+    (Rankine-Hugoniot, Toro 4.50)."""
+    ratio = (gamma - 1.0) / (gamma + 1.0)
+    return rho * (p_new / p + ratio) / (ratio * p_new / p + 1.0)
+
+
+def wall_reflection(x, t, left, right, gamma, x0, wall):
+    """The Riemann problem at ``x0`` whose right wave is a shock, with a wall at rest at
+    ``wall > x0`` that the shock reflects from: ``(rho, u, p)`` at ``x`` and time ``t``,
+    and the reflected shock's position (None before the shock reaches the wall).
+
+    The reflection is the Riemann problem of the post-shock state ``(rho2, u*, p*)``
+    against its mirror image ``(rho2, -u*, p*)`` at the wall: two shocks and the gas
+    between them at rest, ``(rho3, 0, p3)``; the reflected shock's speed is
+    ``S = -rho2 u* / (rho3 - rho2)`` (mass across it). Valid until the reflected shock
+    meets the contact (ValueError after) and while the left waves reach no boundary
+    (the caller's to check)."""
+    left = _check_state(left, "left")
+    right = _check_state(right, "right")
+    p_star, u_star = star_state(left, right, gamma)
+    if not p_star > right[2] or right[1] != 0.0:
+        raise ValueError("wall_reflection needs a right shock into gas at rest")
+    rho2 = _behind_shock(right[0], right[2], p_star, gamma)
+    hit = (wall - x0) / (u_star * rho2 / (rho2 - right[0]))
+    rho, u, p = sample(x, t, left, right, gamma, x0)
+    if t <= hit:
+        return rho, u, p, None
+    p3, _ = star_state((rho2, u_star, p_star), (rho2, -u_star, p_star), gamma)
+    rho3 = _behind_shock(rho2, p_star, p3, gamma)
+    position = wall - rho2 * u_star / (rho3 - rho2) * (t - hit)
+    if position <= x0 + u_star * t:
+        raise ValueError(f"at t = {t:g} the reflected shock has met the contact")
+    behind = np.asarray(x) >= position
+    return (np.where(behind, rho3, rho), np.where(behind, 0.0, u),
+            np.where(behind, p3, p), position)

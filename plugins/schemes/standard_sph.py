@@ -268,6 +268,8 @@ class StandardSPH(Scheme):
                                          np.empty((n, self.equation.nvar)))
         if m > n:
             fields[n:] = fields[ext.source[n:]]
+            if ext.mirror is not None:
+                block(fields, "velocity")[:] *= ext.mirror
         return hood, fields, searched
 
     def primitives(self, state):

@@ -136,6 +136,10 @@ class Vila(ReconstructingScheme):
                 {"pair": geometry_pair, "particle": geometry_particle},
                 Columns(volume=1, smoothing_length=1), 2 * dimension + 2 + axes.shape[0],
                 equation=equation_ns, kernel=kernel_ns, CONES=axes.shape[0], CONE_AXES=axes)
+        if self.closed and boundary.mirrors:
+            raise ConfigError("[scheme] geometry = 'closed' does not work with walls yet "
+                              "(its corrections of mirror images are not mirrored): use "
+                              "geometry = 'kernel'")
         self.closure = Closure(dimension, parameters.closure_tolerance,
                                parameters.closure_iterations) if self.closed else None
         self._divergence_pass = None
@@ -211,7 +215,15 @@ class Vila(ReconstructingScheme):
                               no_pairs, np.empty(0, np.int64), self.equation,
                               self.particles.primitives)
         self.reconstruction.prepare(context, columns.block(fields, "reconstruction"))
+        self._mirror(columns.block(fields, "reconstruction"), ext, self.reconstruction)
         return Reconstructed(ext, fields, column)
+
+    def _mirror(self, rows, ext, states) -> None:
+        """Reflect the rows (M, ·) of ``ext``'s mirror images (a wall's ghosts, copies
+        of their sources' rows until now) in place."""
+        mirrored = ext.mirrored
+        if mirrored.size:
+            rows[mirrored] = states.mirror(rows[mirrored], ext.mirror[mirrored], self.equation)
 
     def smoothing_length(self, volumes):
         return self.parameters.sigma * particle_spacing(volumes, self.dimension)
@@ -361,6 +373,8 @@ class Vila(ReconstructingScheme):
                 fluxes.block(fields, "edge")[:, 0] = hood.of_locals(edge.astype(float))
             if self.motion == SHIFTED:
                 fluxes.block(fields, "shift")[:] = hood.of_locals(shift)
+                if ext.mirror is not None:
+                    fluxes.block(fields, "shift")[:] *= ext.mirror
             timings["geometry"] = clock() - searched
         geometry_done = clock()
         if midpoints is None:
@@ -370,6 +384,7 @@ class Vila(ReconstructingScheme):
             self.reconstruction.prepare(context, fluxes.block(fields, "reconstruction"))
         else:
             fluxes.block(fields, "reconstruction")[:] = hood.of_locals(midpoints.rows)
+        self._mirror(fluxes.block(fields, "reconstruction"), ext, states)
         reconstructed = clock()
         dpositions = np.empty((n, d))
         dvolumes = np.empty(n)
