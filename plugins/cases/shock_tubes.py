@@ -1,6 +1,9 @@
-"""One-dimensional shock tubes with exact solutions (Toro, ch. 4)."""
+"""One-dimensional shock tubes: Sod's with its exact solution (Toro, ch. 4), and the
+interacting blast waves of Woodward & Colella between two walls with a fine-grid one."""
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 from pydantic import Field
@@ -8,6 +11,7 @@ from pydantic import Field
 from ...core.hookspecs import hookimpl
 from ...core.interfaces import Case, InitialParticles, PluginParameters
 from ..reference.exact_riemann import sample
+from ..reference.radial import closed_tube_solution
 
 
 class Sod(Case):
@@ -60,6 +64,60 @@ class Sod(Case):
         return {"rho": rho, "vx": u + shift, "p": p}
 
 
+# (rho, u, p) left of x = 0.1, between 0.1 and 0.9, right of 0.9 (Woodward & Colella,
+# J. Comput. Phys. 54, 1984, section IV.a).
+BLAST_STATES = ((1.0, 0.0, 1000.0), (1.0, 0.0, 0.01), (1.0, 0.0, 100.0))
+BLAST_EDGES = (0.1, 0.9)
+
+
+@functools.lru_cache(maxsize=8)
+def _blast_reference(time: float, gamma: float, cells: int):
+    return closed_tube_solution(BLAST_STATES, BLAST_EDGES, time, gamma, 1.0, cells)
+
+
+class WoodwardColella(Case):
+    """Woodward-Colella blast waves: p = 1000 | 0.01 | 100 between walls at 0 and 1, t = 0.038.
+
+    Gas at rest, rho = 1, the pressures split at x = 0.1 and 0.9; at t = 0.038 the two
+    blasts have collided (density peak near x = 0.78). The reference is a MUSCL-Hancock
+    solution on ``reference_cells`` cells (plugins/reference/radial.py,
+    ``closed_tube_solution``), linearly interpolated."""
+
+    name = "woodward-colella"
+    dimension = 1
+
+    class Parameters(PluginParameters):
+        reference_cells: int = Field(8000, ge=100, le=200000,
+                                     description="cells of the fine-grid reference")
+
+    def extent(self):
+        """The tube [0, 1] (for the size check)."""
+        return (1.0,)
+
+    @classmethod
+    def defaults(cls):
+        return {"case": {"dx": 1.0 / 400.0}, "equation": {"name": "euler", "gamma": 1.4},
+                "integrator": {"t_end": 0.038},
+                "domain": {"lower": [0.0], "upper": [1.0], "boundary": "wall"}}
+
+    def particles(self, equation):
+        count = int(round(1.0 / self.dx))
+        x = (np.arange(count) + 0.5) / count
+        region = np.searchsorted(np.asarray(BLAST_EDGES), x)
+        return InitialParticles(
+            positions=x[:, None], volumes=np.full(count, 1.0 / count),
+            primitives={"rho": 1.0, "vx": 0.0,
+                        "p": np.array([BLAST_STATES[k][2] for k in region])})
+
+    def reference(self, equation, time, positions):
+        x, rho, u, p = _blast_reference(float(time), float(equation.parameters.gamma),
+                                        self.parameters.reference_cells)
+        at = positions[:, 0]
+        return {"rho": np.interp(at, x, rho), "vx": np.interp(at, x, u),
+                "p": np.interp(at, x, p)}
+
+
 @hookimpl
 def register_cases(register):
     register(Sod)
+    register(WoodwardColella)

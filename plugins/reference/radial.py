@@ -38,7 +38,8 @@ values lose positivity falls back to first order.  Face fluxes are HLLC
 states at rest give exactly ``(0, p, 0)``.  ``p_s`` is the mean of the two
 predicted face pressures (the half-time cell pressure, as the fluxes).
 Boundaries: a reflective wall at ``r = 0`` (no mass or energy flux) and a
-transmissive outflow at ``r = R``.
+transmissive outflow at ``r = R``, or (``closed_tube_solution``: planar flow between
+two walls) a reflective wall there too.
 
 Time step ``dt = CFL min_i h_i / (|u_i| + c_i)`` with ``CFL = 0.8`` and the
 width ``h_i = 2 V_i / (A_{i-1/2} + A_{i+1/2})`` of the usual unstructured
@@ -97,12 +98,13 @@ def _hllc(rho_l, u_l, p_l, rho_r, u_r, p_r, gamma):
 
 
 @njit(cache=True)
-def _evolve(rho, mom, ene, area, volume, width, dr, t_end, gamma, cfl):
+def _evolve(rho, mom, ene, area, volume, width, dr, t_end, gamma, cfl, outer_wall):
     """Advance cell averages ``rho, mom, ene`` (shape (n,)) in place to ``t_end``.
 
     ``area`` (shape (n+1,)) holds ``r^alpha`` at the faces, ``volume``
     (shape (n,)) the cell volumes per unit solid angle and ``width``
-    (shape (n,)) the lengths that bound the time step.
+    (shape (n,)) the lengths that bound the time step; ``outer_wall``: a reflective
+    wall at ``r = R`` instead of the transmissive boundary.
     """
     n = rho.size
     w = np.empty((3, n))
@@ -135,7 +137,10 @@ def _evolve(rho, mom, ene, area, volume, width, dr, t_end, gamma, cfl):
                 else:
                     # Mirror image across the axis: velocity changes sign.
                     below = -w[k, 0] if k == 1 else w[k, 0]
-                above = w[k, i + 1] if i < n - 1 else w[k, i]
+                if i < n - 1:
+                    above = w[k, i + 1]
+                else:
+                    above = -w[k, i] if (k == 1 and outer_wall) else w[k, i]
                 slope[k] = _van_leer(w[k, i] - below, above - w[k, i])
             rho_i, u_i, p_i = w[0, i], w[1, i], w[2, i]
             d_rho, d_u, d_p = slope[0], slope[1], slope[2]
@@ -165,8 +170,13 @@ def _evolve(rho, mom, ene, area, volume, width, dr, t_end, gamma, cfl):
                 w_lo[0, j], w_lo[1, j], w_lo[2, j], gamma,
             )
             flux[0, j], flux[1, j], flux[2, j] = f0, f1, f2
-        f0, f1, f2 = _physical_flux(w_hi[0, n - 1], w_hi[1, n - 1], w_hi[2, n - 1], gamma)
-        flux[0, n], flux[1, n], flux[2, n] = f0, f1, f2
+        if outer_wall:
+            _, f_wall, _ = _hllc(w_hi[0, n - 1], w_hi[1, n - 1], w_hi[2, n - 1],
+                                 w_hi[0, n - 1], -w_hi[1, n - 1], w_hi[2, n - 1], gamma)
+            flux[0, n], flux[1, n], flux[2, n] = 0.0, f_wall, 0.0
+        else:
+            f0, f1, f2 = _physical_flux(w_hi[0, n - 1], w_hi[1, n - 1], w_hi[2, n - 1], gamma)
+            flux[0, n], flux[1, n], flux[2, n] = f0, f1, f2
 
         for i in range(n):
             lam = dt / volume[i]
@@ -240,9 +250,40 @@ def radial_solution(inner, outer, r0, t, gamma, radius, cells=4000, alpha=1):
     mom = rho * u
     ene = p / (gamma - 1.0) + 0.5 * rho * u * u
     width = 2.0 * volume / (area[:-1] + area[1:])
-    _evolve(rho, mom, ene, area, volume, width, dr, float(t), float(gamma), _CFL)
+    _evolve(rho, mom, ene, area, volume, width, dr, float(t), float(gamma), _CFL, False)
     u = mom / rho
     p = (gamma - 1.0) * (ene - 0.5 * mom * u)
     if not (np.all(rho > 0.0) and np.all(p > 0.0)):
         raise ValueError("radial solver lost positivity: rho or p <= 0")
     return r, rho, u, p
+
+
+def closed_tube_solution(states, edges, t, gamma, length=1.0, cells=8000):
+    """Planar flow in ``[0, length]`` between two reflective walls (the scheme above
+    with ``alpha = 0`` and a wall at both ends), from piecewise constant data: the
+    primitive ``states[k] = (rho, u, p)`` between ``edges[k-1]`` and ``edges[k]``
+    (``len(states) = len(edges) + 1``, edges increasing inside the tube). Returns
+    ``(x, rho, u, p)`` at the ``cells`` cell centres at time ``t``."""
+    edges = [float(e) for e in edges]
+    if len(states) != len(edges) + 1 or edges != sorted(edges) or not (
+            edges and 0.0 < edges[0] and edges[-1] < length):
+        raise ValueError("need len(states) = len(edges) + 1 and increasing edges inside "
+                         "the tube")
+    if not gamma > 1.0 or not t >= 0.0 or int(cells) != cells or cells < 2:
+        raise ValueError("need gamma > 1, t >= 0 and an integer cells >= 2")
+    states = [_check_state(state, f"states[{k}]") for k, state in enumerate(states)]
+    cells = int(cells)
+    dr = length / cells
+    x = dr * (np.arange(cells) + 0.5)
+    region = np.searchsorted(np.asarray(edges), x)
+    rho, u, p = (np.array([states[k][m] for k in region]) for m in range(3))
+    mom = rho * u
+    ene = p / (gamma - 1.0) + 0.5 * rho * u * u
+    ones = np.ones(cells + 1)
+    _evolve(rho, mom, ene, ones, np.full(cells, dr), np.full(cells, dr), dr, float(t),
+            float(gamma), _CFL, True)
+    u = mom / rho
+    p = (gamma - 1.0) * (ene - 0.5 * mom * u)
+    if not (np.all(rho > 0.0) and np.all(p > 0.0)):
+        raise ValueError("closed tube solver lost positivity: rho or p <= 0")
+    return x, rho, u, p

@@ -202,3 +202,43 @@ def test_walls_without_the_box_are_refused_with_one_line(tmp_path):
     with pytest.raises(ConfigError, match=r"^\[domain\] lower and upper are required with "
                                           r"walls$"):
         Simulation.from_particles(raw, x, np.full(10, 0.1), {"rho": 1.0, "vx": 0.0, "p": 1.0})
+
+
+def test_the_closed_tube_reference_converges_to_the_exact_reflection_and_conserves():
+    from sphfv.plugins.reference.radial import closed_tube_solution
+
+    t = 0.38
+    errors = []
+    for cells in (500, 1000, 2000):
+        x, rho, u, p = closed_tube_solution([SOD_LEFT, SOD_RIGHT], [0.5], t, GAMMA, 1.0, cells)
+        exact = wall_reflection(x, t, SOD_LEFT, SOD_RIGHT, GAMMA, 0.5, 1.0)
+        errors.append(np.mean(np.abs(rho - exact[0])))
+        assert abs(rho.mean() / (0.5 * (SOD_LEFT[0] + SOD_RIGHT[0])) - 1.0) <= 1e-13
+        energy = np.mean(p / (GAMMA - 1.0) + 0.5 * rho * u * u)
+        assert abs(energy / (0.5 * (SOD_LEFT[2] + SOD_RIGHT[2]) / (GAMMA - 1.0)) - 1.0) <= 1e-13
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] <= 1e-3
+
+
+def test_woodward_colellas_blasts_collide_where_the_fine_grid_reference_puts_them(tmp_path):
+    # First order, conservative form, 200 particles. The bound on the error integral
+    # is the value measured when the case was added (0.380) plus 10%
+    # (tests/benchmarks/woodward_colella.py gives it at 400 and 800 particles).
+    raw = {"case": {"name": "woodward-colella", "dx": 1.0 / 200},
+           "scheme": {"name": "vila", "form": "conservative"},
+           "integrator": {"name": "rk3", "cfl": 0.4},
+           "output": {"directory": str(tmp_path), "progress": False}}
+    simulation = Simulation.from_config(raw)
+    mass, energy = totals(simulation.state)
+    state = simulation.run()
+    new_mass, new_energy = totals(state)
+    assert abs(new_mass / mass - 1.0) <= 1e-12 and abs(new_energy / energy - 1.0) <= 1e-12
+    rho = simulation.primitives(state)[:, 0]
+    x = state.positions[:, 0]
+    exact = simulation.case.reference(simulation.equation, state.time, state.positions)["rho"]
+    assert np.sum(state.volumes * np.abs(rho - exact)) <= 1.1 * 0.380
+    fine = np.linspace(0.0, 1.0, 20001)[:, None]
+    reference_peak = fine[np.argmax(simulation.case.reference(simulation.equation, state.time,
+                                                              fine)["rho"]), 0]
+    assert abs(x[np.argmax(rho)] - reference_peak) <= 3.0 / 200
+    assert 0.85 <= rho.max() / exact.max() <= 1.15
