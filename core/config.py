@@ -26,7 +26,7 @@ from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 from .config_messages import format_error, raise_from
 from .config_source import _merge, _plain, apply_overrides, check_values, read_source
 from .errors import ConfigError
-from .limits import DEFAULT_MAX_SNAPSHOTS, check_limits
+from .limits import DEFAULT_MAX_SNAPSHOTS, DEFAULT_MAX_STEPS, check_limits
 from .toml_text import toml_text
 
 # Courant numbers: above 1 a step outruns the fastest signal across a particle spacing,
@@ -124,6 +124,9 @@ class LimitsSection(BaseModel):
                                   "default: the machine's physical memory")
     snapshots: int = Field(DEFAULT_MAX_SNAPSHOTS, ge=1,
                            description="most snapshots output.every may plan")
+    steps: int = Field(DEFAULT_MAX_STEPS, ge=1,
+                       description="most time steps a run may take to t_end, estimated "
+                                   "from its first step (max_steps below it lifts this)")
 
 
 class OutputSection(_Section):

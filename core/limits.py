@@ -30,6 +30,9 @@ MIN_RELATIVE_DX = 1e-8
 BYTES_PER_PARTICLE = 3100
 # Default of [limits] snapshots: far beyond any schedule of the examples (4 to 100).
 DEFAULT_MAX_SNAPSHOTS = 10_000
+# Time steps a run may plan, estimated from its first step: 1e7 steps of the smallest
+# runs (1e3 particles, about 1 ms a step) are three hours.
+DEFAULT_MAX_STEPS = 10_000_000
 
 
 def physical_memory() -> int | None:

@@ -11,7 +11,7 @@ import time as wallclock
 
 import numpy as np
 
-from ..core.errors import UnphysicalStateError
+from ..core.errors import LimitError, UnphysicalStateError
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Callback
 from ..core.simulation import TIME_TOLERANCE
@@ -49,7 +49,10 @@ class AdmissibilityStop(Callback):
                                                                      new.positions)
         collapse = None
         if i < 0 and math.isfinite(dt) and dt > 0:
+            first = self.first_dt is None
             collapse = self._collapsed_step(run.step_limit)
+            if first and self.first_dt is not None:
+                self._refuse_endless(run.config, new)
             if collapse is None:
                 return
         kept = run.write_snapshot(previous, name="last_good",
@@ -78,6 +81,18 @@ class AdmissibilityStop(Callback):
         raise UnphysicalStateError(message, time=new.time, step=new.step,
                                    particle_id=int(new.ids[i]), position=position,
                                    quantity=quantity, value=value, last_good=kept)
+
+    def _refuse_endless(self, config, state) -> None:
+        """LimitError if at the first CFL step the run would take more than
+        ``[limits] steps`` steps to t_end (unless ``max_steps`` stops it before)."""
+        limit, max_steps = config.limits.steps, config.integrator.max_steps
+        planned = (config.integrator.t_end - state.time) / self.first_dt
+        if planned > limit and (max_steps is None or max_steps > limit):
+            raise LimitError(f"[limits] steps: at its first time step ({self.first_dt:.3g}) "
+                             f"the run would take about {planned:.3g} steps to t_end = "
+                             f"{config.integrator.t_end:g}, above the limit of {limit}; "
+                             f"raise [limits] steps, or choose a larger cfl, a coarser dx "
+                             f"or [integrator] max_steps")
 
     def _collapsed_step(self, limit) -> tuple[float, int, tuple[float, ...]] | None:
         """``limit`` (CFL step, particle id, position) if this step's CFL step (not the

@@ -14,7 +14,7 @@ import pytest
 import sphfv
 from sphfv import Simulation
 from sphfv.plugins import callbacks as callbacks_module
-from sphfv.core.errors import UnphysicalStateError
+from sphfv.core.errors import LimitError, UnphysicalStateError
 
 COUNT = 20
 LIMITING = 7  # the id of the particle whose signal speed is raised
@@ -167,3 +167,28 @@ def test_a_step_cut_short_to_land_on_t_end_or_an_output_time_does_not_stop(tmp_p
     if target == "t_end":
         assert state.time == pytest.approx(landing, rel=1e-14)
     assert not (tmp_path / "last_good.h5").exists()
+
+
+def test_a_run_that_would_take_more_steps_than_the_limit_is_refused_after_its_first(tmp_path):
+    # Lagrangian particles of a uniform flow: the step is cfl * spacing / c, c = sqrt(1.4).
+    config = {"integrator": {"name": "euler", "t_end": 10.0, "cfl": 0.4},
+              "domain": {"lower": [0.0], "upper": [1.0], "periodic": True},
+              "limits": {"steps": 100},
+              "output": {"directory": str(tmp_path), "progress": False}}
+    x = (np.arange(COUNT) + 0.5) / COUNT
+    primitives = {"rho": 1.0, "vx": 0.5, "p": 1.0}
+    simulation = Simulation.from_particles(config, x[:, None], np.full(COUNT, 1.0 / COUNT),
+                                           primitives)
+    dt = 0.4 / COUNT / np.sqrt(1.4)
+    planned = f"{(10.0 - dt) / dt:.3g}"
+    with pytest.raises(LimitError, match=rf"^\[limits\] steps: at its first time step "
+                                         rf"\({dt:.3g}\) the run would take about {planned} "
+                                         rf"steps to t_end = 10, above the limit of 100; ") as error:
+        simulation.run()
+    assert "\n" not in str(error.value)
+    # max_steps below the limit stops the run first: not refused.
+    config["integrator"]["max_steps"] = 50
+    config["output"]["directory"] = str(tmp_path / "bounded")
+    bounded = Simulation.from_particles(config, x[:, None], np.full(COUNT, 1.0 / COUNT),
+                                        primitives)
+    assert bounded.run().step == 50
