@@ -16,8 +16,9 @@
 Bad input (command-line usage, configuration, plugin names, values, files) exits with
 status 2 and a one-line message; a run that becomes unphysical exits with status 3;
 output that cannot be written during a run with status 4; SIGINT and SIGTERM stop a run
-at the end of the current step and write its state as a snapshot, status 130 and 143. Any other
-error is a bug: one line asking for a report, status 1, and with ``sphfv --debug`` the
+at the end of the current step and write its state as a snapshot, status 130 and 143; a
+reader that closes the output early (``| head``) ends a command quietly, status 141. Any
+other error is a bug: one line asking for a report, status 1, and with ``sphfv --debug`` the
 traceback.
 """
 
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import re
 import signal
 import sys
@@ -220,6 +222,12 @@ def main(argv=None) -> int:
     except Interrupted as error:
         print(f"sphfv: {error}", file=sys.stderr)
         return 128 + error.signal
+    except BrokenPipeError:
+        # The reader of the output left (``sphfv plugins | head``): not an error of
+        # sphfv's. Quiet, with the status of a process killed by SIGPIPE; stdout goes to
+        # /dev/null so that the interpreter's final flush does not fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
     except Exception as error:
         if arguments.debug:
             raise

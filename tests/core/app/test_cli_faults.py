@@ -156,3 +156,15 @@ def test_plot_into_a_directory_writes_and_prints_the_file_in_it(snapshot_directo
     with open(printed, "rb") as f:
         assert f.read(8) == b"\x89PNG\r\n\x1a\n"
     assert np.all([p.suffix == ".png" for p in tmp_path.iterdir()])
+
+
+@pytest.mark.parametrize("command", [["plugins"], ["cases"]])
+def test_a_reader_that_leaves_early_ends_a_listing_quietly(command):
+    # The read end closed before sphfv writes: its writes fail with EPIPE.
+    read, write_end = os.pipe()
+    os.close(read)
+    result = subprocess.run([sys.executable, "-m", "sphfv", *command], stdout=write_end,
+                            stderr=subprocess.PIPE, text=True, timeout=300)
+    os.close(write_end)
+    assert result.returncode == 128 + signal.SIGPIPE
+    assert result.stderr == ""
