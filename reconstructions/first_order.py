@@ -34,10 +34,14 @@ class FirstOrder(Reconstruction):
         return Columns(own_conserved=equation.nvar, own_primitive=equation.nprim)
 
     def prepare(self, context: PairContext, out: np.ndarray) -> None:
-        layout = self.layout(context.equation)
-        local = context.conserved[:context.n_local]
-        layout.block(out, "own_conserved")[:] = context.of_locals(local)
-        layout.block(out, "own_primitive")[:] = context.of_locals(context.primitives(local))
+        layout, n = self.layout(context.equation), context.n_local
+        conserved = layout.block(out, "own_conserved")
+        primitive = layout.block(out, "own_primitive")
+        conserved[:n] = context.conserved[:n]
+        context.primitives(context.conserved[:n], primitive[:n])
+        # Ghosts copy their sources' rows (the scheme mirrors those of walls).
+        conserved[n:] = conserved[context.source[n:]]
+        primitive[n:] = primitive[context.source[n:]]
 
     def mirror(self, rows, signs, equation):
         conserved, primitive = equation.mirror_factors(signs)
