@@ -242,3 +242,27 @@ def test_woodward_colellas_blasts_collide_where_the_fine_grid_reference_puts_the
                                                               fine)["rho"]), 0]
     assert abs(x[np.argmax(rho)] - reference_peak) <= 3.0 / 200
     assert 0.85 <= rho.max() / exact.max() <= 1.15
+
+
+def test_a_magnetised_gas_at_rest_in_a_closed_box_stays_at_rest(tmp_path):
+    # GLM-MHD between four walls: the field along z is tangential to all of them, so
+    # its mirror images carry it unchanged (docs/theory.md, "Boundaries").
+    count = 10
+    rng = np.random.default_rng(4)
+    axis = (np.arange(count) + 0.5) / count
+    positions = np.stack(np.meshgrid(axis, axis, indexing="ij"), -1).reshape(-1, 2)
+    positions += rng.uniform(-0.1, 0.1, positions.shape) / count
+    raw = {"equation": {"name": "glm-mhd"},
+           "domain": {"lower": [0.0, 0.0], "upper": [1.0, 1.0], "boundary": "wall"},
+           "integrator": {"name": "rk3", "cfl": 0.4, "t_end": 0.5},
+           "output": {"directory": str(tmp_path), "progress": False}}
+    fields = {"rho": 1.0, "vx": 0.0, "vy": 0.0, "vz": 0.0, "p": 1.0, "Bx": 0.0, "By": 0.0,
+              "Bz": 1.0, "psi": 0.0}
+    simulation = Simulation.from_particles(raw, positions, np.full(count ** 2, 1.0 / count ** 2),
+                                           fields)
+    state = simulation.run()
+    assert state.step > 10
+    w = simulation.primitives(state)
+    names = simulation.equation.primitive_variables
+    for name in ("vx", "vy", "vz", "Bx", "By", "psi"):
+        assert np.abs(w[:, names.index(name)]).max() <= 1e-12, name
