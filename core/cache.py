@@ -93,6 +93,16 @@ def compiles_parallel() -> bool:
     return value == "1"
 
 
+def decorated_parallel() -> bool:
+    """The ``parallel`` flag the loops are decorated with: ``compiles_parallel()``, or
+    its default (True) while a bad value waits to be refused by the first
+    specialisation (the package must import for the CLI to report it in one line)."""
+    try:
+        return compiles_parallel()
+    except ConfigError:
+        return True
+
+
 def point_numba_here() -> None:
     """Make numba cache every compiled function in ``<cache directory>/numba``.
 
@@ -111,11 +121,7 @@ def point_numba_here() -> None:
         directory = trusted_directory()
     except ConfigError:
         return
-    try:
-        parallel = compiles_parallel()
-    except ConfigError:
-        parallel = True  # what core/threads.py compiles then, until the value is refused
-    subdirectory = "numba" if parallel else "numba-serial"
+    subdirectory = "numba" if decorated_parallel() else "numba-serial"
     os.environ["NUMBA_CACHE_DIR"] = os.environ[_SET_BY_SPHFV] = str(directory / subdirectory)
     # Imported already (by the user's code, before sphfv): numba reads the variable again
     # only before its next compilation, after the package's functions are decorated.

@@ -13,16 +13,11 @@ from __future__ import annotations
 
 import numba
 
-from .cache import compiles_parallel
-from .errors import ConfigError
+from .cache import decorated_parallel
 
 # The ``parallel`` flag of every chunked loop's ``njit`` (SPHFV_PARALLEL), read when the
-# loops are decorated. A bad value must not stop the package importing: the first
-# specialisation refuses it (core/specialise.py), as the CLI reports in one line.
-try:
-    PARALLEL = compiles_parallel()
-except ConfigError:
-    PARALLEL = True
+# loops are decorated.
+PARALLEL = decorated_parallel()
 
 
 def thread_count() -> int:

@@ -251,11 +251,17 @@ def radial_solution(inner, outer, r0, t, gamma, radius, cells=4000, alpha=1):
     ene = p / (gamma - 1.0) + 0.5 * rho * u * u
     width = 2.0 * volume / (area[:-1] + area[1:])
     _evolve(rho, mom, ene, area, volume, width, dr, float(t), float(gamma), _CFL, False)
+    return (r, *_primitive(rho, mom, ene, gamma, "radial solver"))
+
+
+def _primitive(rho, mom, ene, gamma, solver):
+    """``(rho, u, p)`` from the cell averages; ValueError naming ``solver`` if a density
+    or pressure is not positive."""
     u = mom / rho
     p = (gamma - 1.0) * (ene - 0.5 * mom * u)
     if not (np.all(rho > 0.0) and np.all(p > 0.0)):
-        raise ValueError("radial solver lost positivity: rho or p <= 0")
-    return r, rho, u, p
+        raise ValueError(f"{solver} lost positivity: rho or p <= 0")
+    return rho, u, p
 
 
 def closed_tube_solution(states, edges, t, gamma, length=1.0, cells=8000):
@@ -282,8 +288,4 @@ def closed_tube_solution(states, edges, t, gamma, length=1.0, cells=8000):
     ones = np.ones(cells + 1)
     _evolve(rho, mom, ene, ones, np.full(cells, dr), np.full(cells, dr), dr, float(t),
             float(gamma), _CFL, True)
-    u = mom / rho
-    p = (gamma - 1.0) * (ene - 0.5 * mom * u)
-    if not (np.all(rho > 0.0) and np.all(p > 0.0)):
-        raise ValueError("closed tube solver lost positivity: rho or p <= 0")
-    return x, rho, u, p
+    return (x, *_primitive(rho, mom, ene, gamma, "closed tube solver"))

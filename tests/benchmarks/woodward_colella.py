@@ -23,11 +23,7 @@ import time
 
 import numpy as np
 
-RUNS = {
-    "first order + RK3": {"integrator": {"name": "rk3", "cfl": 0.4}},
-    "MLS-WENO M=2 + ADER": {"reconstruction": {"name": "mls-weno", "order": 2},
-                            "integrator": {"name": "ader", "cfl": 0.4}},
-}
+from closed_tube import RUNS
 
 
 def run(name: str, form: str, count: int):
