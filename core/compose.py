@@ -48,9 +48,13 @@ def compose(config: RunConfig, dimension: int, registry: Any) -> Components:
     reconstruction = get("reconstruction", config.reconstruction.name)(
         config.reconstruction.parameters)
     domain = domain_of(config, dimension)
-    boundary_name = ("wall" if "wall" in domain.faces
+    boundary_name = ("open" if {"inflow", "outflow"} & set(domain.faces)
+                     else "wall" if "wall" in domain.faces
                      else "periodic" if any(domain.periodic) else config.domain.boundary)
     boundary = get("boundary", boundary_name)(None, domain)
+    if boundary_name == "open" and getattr(config.scheme.parameters, "motion", None) == "eulerian":
+        raise ConfigError("[scheme] motion = 'eulerian' keeps the particles in place: "
+                          "inflow and outflow faces need moving particles")
     boundary.prepare(equation)
     integrator = get("integrator", config.integrator.name)(config.integrator.parameters)
     writer = get("writer", config.output.name)(config.output.parameters,
@@ -107,9 +111,15 @@ def domain_of(config: RunConfig, dimension: int) -> Domain:
     lower = tuple(section.lower) if section.lower is not None else None
     upper = tuple(section.upper) if section.upper is not None else None
     faces = _faces(section, periodic, dimension)
-    if "wall" in faces and (lower is None or upper is None):
-        raise ConfigError("[domain] lower and upper are required with walls")
-    return Domain(dimension, lower, upper, periodic, faces)
+    for kind, what in (("wall", "walls"), ("inflow", "inflow faces"),
+                       ("outflow", "outflow faces")):
+        if kind in faces and (lower is None or upper is None):
+            raise ConfigError(f"[domain] lower and upper are required with {what}")
+    if section.inflow is not None and "inflow" not in faces:
+        raise ConfigError("[domain] inflow: a state is given but no face is an inflow face")
+    if section.buffer is not None and not {"inflow", "outflow"} & set(faces):
+        raise ConfigError("[domain] buffer: no face is an inflow or outflow face")
+    return Domain(dimension, lower, upper, periodic, faces, section.inflow, section.buffer)
 
 
 def _faces(section, periodic: tuple[bool, ...], dimension: int) -> tuple[str, ...]:

@@ -251,7 +251,13 @@ class RiemannSolver(Plugin):
 
 
 class TimeIntegrator(Plugin):
-    """Advances a state by one time step with a scheme's right-hand side."""
+    """Advances a state by one time step with a scheme's right-hand side.
+
+    ``evaluations``: the right-hand sides a step evaluates one after another, each from
+    the last one's result (a disturbance spreads one interaction radius with each).
+    """
+
+    evaluations: ClassVar[int] = 1
 
     def prepare(self, scheme: "Scheme") -> None:
         """Check that the integrator can drive ``scheme`` and set up for it (called once

@@ -27,6 +27,15 @@ def conserved_from_primitives(primitive, params, conserved):
         equation.prim2cons(primitive[i], params, conserved[i])
 
 
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
+def velocities(conserved, params, primitive, velocity):
+    """``velocity (M, 3)``: in its first d columns the velocity each state's particle
+    moves with (the equation's ``velocity``), using ``primitive (M, nprim)``."""
+    for i in prange(conserved.shape[0]):
+        equation.cons2prim(conserved[i], params, primitive[i])
+        equation.velocity(conserved[i], primitive[i], params, velocity[i])
+
+
 @njit(cache=True)
 def first_inadmissible(positions, volumes, conserved, params, positive, primitive):
     """The first particle whose state is not admissible, and what is wrong.
@@ -81,6 +90,13 @@ class ParticleKernels:
         out = np.empty((primitive.shape[0], self.equation.nvar))
         self.compiled.conserved_from_primitives(np.ascontiguousarray(primitive), self.params, out)
         return out
+
+    def velocities(self, conserved: np.ndarray, dimension: int) -> np.ndarray:
+        """The velocity ``(M, d)`` particles with states ``conserved (M, nvar)`` move with."""
+        primitive = np.empty((conserved.shape[0], self.equation.nprim))
+        velocity = np.zeros((conserved.shape[0], 3))
+        self.compiled.velocities(conserved, self.params, primitive, velocity)
+        return velocity[:, :dimension]
 
     def first_inadmissible(self, volumes: np.ndarray, conserved: np.ndarray,
                            positions: np.ndarray | None = None) -> tuple[int, str, float]:

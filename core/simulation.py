@@ -34,8 +34,11 @@ class Simulation:
         # The components as attributes: simulation.equation, .scheme, .callbacks, ...
         vars(self).update(vars(parts))
         self.particle_kernels = ParticleKernels(self.equation)
-        if state.step == 0:
+        state = self.boundary.start(state, case, attributes or {}, reach=self._reach(state),
+                                    evaluations=self.integrator.evaluations)
+        if state.step == 0 and not attributes:
             self.scheme.initial_volumes(state)
+            self.boundary.initial_volumes(state)
         self.state = state
         self.snapshot_index = snapshot_index
         # (CFL step, id, position of the limiting particle), for the callbacks.
@@ -46,6 +49,12 @@ class Simulation:
         check_initial_state(self.particle_kernels, state)
         for callback in self.callbacks:
             callback.restore(self, attributes or {})
+
+    def _reach(self, state: ParticleState) -> float:
+        """The scheme's interaction radius at ``state``: the kernel's support or the
+        reconstruction's stencil, whichever reaches further."""
+        support = self.kernel.support * float(self.scheme.smoothing_length(state.volumes).max())
+        return max(support, self.reconstruction.stencil_radius(state.volumes, state.dimension))
 
     @classmethod
     def from_config(cls, source, overrides=(), registry=None) -> "Simulation":
@@ -95,7 +104,7 @@ class Simulation:
 
         state = state or self.state
         attributes = {"dimension": state.dimension, "sphfv_version": __version__,
-                      **self.integrator.diagnostics()}
+                      **self.integrator.diagnostics(), **self.boundary.attributes()}
         derived = {}
         for callback in self.callbacks:
             more_attributes, more_derived = callback.snapshot(self, state)
@@ -136,7 +145,7 @@ class Simulation:
             sort_by_cell(self.state, self.scheme)
             previous, self.step_limit = self.state, None
             new, dt = self.integrator.step(previous, self.scheme, self._choose_dt)
-            self.boundary.wrap(new.positions)
+            new = self.boundary.update(previous, new, dt)
             for callback in self.callbacks:
                 callback.after_step(self, previous, new, dt)
             self.state = new

@@ -42,6 +42,32 @@ class Boundary(Plugin):
     def wrap(self, positions: np.ndarray) -> None:
         """Bring positions back into the domain after a step (in place)."""
 
+    def start(self, state: "ParticleState", case: "Case | None", attributes: dict, *,
+              reach: float, evaluations: int) -> "ParticleState":
+        """The state a run starts from: for a new run (``attributes`` empty) the
+        boundary may add its own particles (the layers beyond open faces); a restart
+        restores what the boundary keeps from the snapshot's ``attributes``. ``reach``
+        is the scheme's interaction radius at ``state`` and ``evaluations`` the
+        right-hand sides a step of the integrator evaluates one after another
+        (``TimeIntegrator.evaluations``). Default: ``state``."""
+        return state
+
+    def initial_volumes(self, state: "ParticleState") -> None:
+        """After the scheme's initial volumes of a new run (in place): the boundary's
+        own particles may take theirs from the box's. Default: nothing."""
+
+    def update(self, previous: "ParticleState", new: "ParticleState",
+               dt: float) -> "ParticleState":
+        """The state after a step from ``previous`` to ``new`` (same particles in the
+        same order): positions wrapped, and for open faces particles added and removed
+        (a new state; ids are never reused). Default: ``wrap`` in place."""
+        self.wrap(new.positions)
+        return new
+
+    def attributes(self) -> dict:
+        """What a snapshot records for this boundary (restored by ``start``)."""
+        return {}
+
 
 class Case(Plugin):
     """An initial condition with its domain, default settings and reference solution."""
@@ -64,6 +90,13 @@ class Case(Plugin):
     def reference(self, equation: Equation, time: float,
                   positions: np.ndarray) -> dict[str, np.ndarray] | None:
         """Reference primitive fields at ``positions (M, d)`` and ``time``, or None."""
+        return None
+
+    def inflow(self, equation: Equation, time: float,
+               positions: np.ndarray) -> dict[str, np.ndarray] | None:
+        """The primitive state ``(M,)`` per variable that inflow faces impose at
+        ``positions (M, d)`` outside the box and ``time``, or None (then
+        ``[domain] inflow`` must give one)."""
         return None
 
 

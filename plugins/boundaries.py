@@ -116,7 +116,7 @@ class Wall(Periodic):
         self.equation = None
 
     def prepare(self, equation):
-        if equation.vectors is None:
+        if self.walls and equation.vectors is None:
             raise ConfigError(f"[domain] walls need to know which variables are vector "
                               f"components (Equation.vectors); equation "
                               f"'{equation.name}' does not say")

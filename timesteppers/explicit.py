@@ -29,6 +29,7 @@ class TVDRungeKutta3(TimeIntegrator):
     """
 
     name = "rk3"
+    evaluations = 3
 
     def step(self, state, scheme, choose_dt):
         rate = scheme.rhs(state)
