@@ -48,6 +48,7 @@ BUILTIN_PLUGINS = (
     "sphfv.plugins.schemes.vila",
     "sphfv.plugins.schemes.standard_sph",
     "sphfv.plugins.boundaries",
+    "sphfv.plugins.open_boundaries",
     "sphfv.plugins.callbacks",
     "sphfv.plugins.cases.shock_tubes",
     "sphfv.plugins.cases.blast_waves",
@@ -56,6 +57,7 @@ BUILTIN_PLUGINS = (
     "sphfv.plugins.cases.vortex",
     "sphfv.plugins.cases.sedov",
     "sphfv.plugins.cases.isentropic_vortex",
+    "sphfv.plugins.cases.wind_tunnel",
     "sphfv.plugins.writers",
 )
 

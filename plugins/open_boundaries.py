@@ -1,0 +1,254 @@
+"""Open faces: inflow and outflow through layers of particles beyond the box.
+
+Beyond every inflow or outflow face lies a layer ("buffer") of ordinary particles of
+the state, ``width`` deep. Within a step they are evolved like any other particle, so
+the particles in the box see a full kernel support; after the step each buffer
+particle is reset: an inflow buffer's to the imposed state, an outflow buffer's to
+the state it had (frozen when it left the box: zero gradient along its path), and
+moved with its velocity. A buffer particle that comes into the box becomes a fluid
+particle (an inflow face puts a new one ``width`` behind it, so a lattice continues
+through the face); a fluid particle that goes past a face joins its buffer; a buffer
+particle deeper than ``width`` is removed. What the box gains and loses is recorded
+per face: the particles that cross, and what the buffer particles gained within the
+steps (in the conservative form, what the box's particles gave them). docs/theory.md,
+"Open faces".
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..core.errors import ConfigError
+from ..core.hookspecs import hookimpl
+from ..core.particles import ParticleKernels
+from ..core.state import ParticleState, particle_spacing
+from .boundaries import Wall
+
+FACE_NAMES = tuple(f"{axis}_{side}" for axis in "xyz" for side in ("lower", "upper"))
+
+
+class Open(Wall):
+    """Inflow and outflow faces (``domain.faces``), with walls and periodic axes as
+    :class:`Wall` and :class:`Periodic` make them."""
+
+    name = "open"
+
+    def __init__(self, parameters=None, domain=None):
+        super().__init__(parameters, domain)
+        self.mirrors = bool(self.walls)
+        # (name, kind, axis, the face's coordinate, +1 for a lower face, -1 for an upper)
+        self.open = [(FACE_NAMES[k], face, k // 2,
+                      (self.lower if k % 2 == 0 else self.upper)[k // 2],
+                      1.0 if k % 2 == 0 else -1.0)
+                     for k, face in enumerate(domain.faces) if face in ("inflow", "outflow")]
+        self.width = np.full(len(self.open), np.nan)
+        self.left = np.zeros((len(self.open), 0))
+        self.particles_left = np.zeros(len(self.open), np.int64)
+        self.next_id = 0
+        self.case = None
+        self._copies = np.empty(0, np.int64)
+
+    def prepare(self, equation):
+        super().prepare(equation)
+        self.equation = equation
+        self.kernels = ParticleKernels(equation)
+        self.left = np.zeros((len(self.open), equation.nvar))
+        given = self.domain.inflow
+        if given is not None:
+            names = equation.primitive_variables
+            missing = [n for n in names if n not in given]
+            unknown = sorted(set(given) - set(names))
+            if unknown or missing:
+                raise ConfigError(f"[domain] inflow: {'unknown' if unknown else 'missing'} "
+                                  f"variable {(unknown or missing)[0]!r} (equation "
+                                  f"'{equation.name}' has {', '.join(names)})")
+
+    def _inflow(self, time: float, positions: np.ndarray) -> np.ndarray:
+        """The conserved state ``(M, nvar)`` the inflow faces impose at ``positions``."""
+        names = self.equation.primitive_variables
+        if positions.shape[0] == 0:
+            return np.empty((0, len(names)))
+        given = self.domain.inflow
+        if given is None and self.case is not None:
+            given = self.case.inflow(self.equation, time, positions)
+        if given is None:
+            face = next(name for name, kind, *_ in self.open if kind == "inflow")
+            raise ConfigError(f"[domain] faces.{face} = 'inflow' needs a state: set "
+                              f"[domain] inflow = {{{', '.join(n + ' = ...' for n in names)}}}"
+                              f" (the case gives none)")
+        primitive = np.empty((positions.shape[0], len(names)))
+        for c, name in enumerate(names):
+            primitive[:, c] = given[name]
+        return self.kernels.conserved(primitive)
+
+    def _regions(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For each particle the open face it lies beyond (index into ``open``; -1:
+        none, the first such face for a corner) and how far beyond it, ``(M,)`` each."""
+        face = np.full(positions.shape[0], -1, np.int64)
+        depth = np.zeros(positions.shape[0])
+        for f, (_, _, axis, plane, inward) in enumerate(self.open):
+            inside = (positions[:, axis] - plane) * inward
+            beyond = (face < 0) & (inside < 0.0)
+            face[beyond] = f
+            depth[beyond] = -inside[beyond]
+        return face, depth
+
+    def start(self, state, case, attributes, *, reach, evaluations):
+        self.case = case
+        if attributes:
+            self.next_id = int(attributes["open_next_id"])
+            self.width = np.asarray(attributes["open_buffer_width"], float)
+            for f, (name, *_) in enumerate(self.open):
+                self.left[f] = attributes[f"left_through_{name}"]
+                self.particles_left[f] = attributes[f"particles_left_through_{name}"]
+            return state
+        face, _ = self._regions(state.positions)
+        if np.any(face >= 0):
+            i = int(np.flatnonzero(face >= 0)[0])
+            raise ConfigError(f"initial state: particle {i} at "
+                              f"({', '.join(f'{v:g}' for v in state.positions[i])}) lies "
+                              f"beyond the {self.open[face[i]][1]} face {self.open[face[i]][0]}")
+        positions, volumes, conserved = [state.positions], [state.volumes], [state.conserved]
+        sources = []
+        for f, (name, kind, axis, plane, inward) in enumerate(self.open):
+            inside = (state.positions[:, axis] - plane) * inward
+            self.width[f] = self._buffer_width(state, inside, reach, evaluations)
+            band = np.flatnonzero(inside < self.width[f])
+            if band.size == 0:
+                raise ConfigError(f"no particle lies within {self.width[f]:g} of the "
+                                  f"{kind} face {name}")
+            copies = state.positions[band].copy()
+            copies[:, axis] -= inward * self.width[f]
+            states = (self._inflow(state.time, copies) if kind == "inflow"
+                      else state.conserved[band])
+            positions.append(copies)
+            sources.append(band)
+            volumes.append(state.volumes[band])
+            conserved.append(states)
+        self._copies = np.concatenate(sources)
+        self.next_id = int(state.ids.max()) + 1
+        added = self._copies.size
+        ids = np.concatenate([state.ids, np.arange(self.next_id, self.next_id + added)])
+        self.next_id += added
+        new = ParticleState(np.concatenate(positions), np.concatenate(volumes),
+                            np.concatenate(conserved), ids, state.time, state.step)
+        self._extrapolate(new, self._regions(new.positions)[0])
+        self._check_inflow_direction(new)
+        return new
+
+    def initial_volumes(self, state):
+        # A buffer particle takes the volume of the box particle it copies, which has a
+        # full kernel support (the buffer's outermost ones have not).
+        n = state.size - self._copies.size
+        state.volumes[n:] = state.volumes[self._copies]
+
+    def _buffer_width(self, state, inside: np.ndarray, reach: float, evaluations: int) -> float:
+        """``[domain] buffer``, or the depth across which the truncated support at the
+        buffer's far edge cannot reach, within a step, the buffer particles the box's
+        see (one interaction radius per right-hand side, plus the radius those see),
+        rounded up to whole particle spacings ``V^(1/d)`` (their median near the
+        face), so that a square lattice continues through the face."""
+        if self.domain.buffer is not None:
+            if self.domain.buffer < reach:
+                raise ConfigError(f"[domain] buffer = {self.domain.buffer:g} is less than "
+                                  f"the interaction radius {reach:g}")
+            return float(self.domain.buffer)
+        depth = (evaluations + 1) * reach
+        near = inside < depth
+        spacing = float(np.median(particle_spacing(state.volumes[near], state.dimension)))
+        return math.ceil(depth / spacing * (1.0 - 1e-9)) * spacing
+
+    def _check_inflow_direction(self, state):
+        face, _ = self._regions(state.positions)
+        velocity = self.kernels.velocities(state.conserved, state.dimension)
+        for f, (name, kind, axis, _, inward) in enumerate(self.open):
+            mine = face == f
+            if kind == "inflow" and np.any(mine):
+                speed = velocity[mine, axis] * inward
+                if speed.min() <= 0.0:
+                    raise ConfigError(f"[domain] faces.{name} = 'inflow': the imposed "
+                                      f"velocity's component into the box is "
+                                      f"{speed.min():g}; it must be positive")
+
+    def extend(self, positions, volumes, conserved, margin):
+        if self.open and margin > self.width.min():
+            raise ConfigError(f"the interaction radius {margin:g} is larger than the "
+                              f"buffer of the open faces ({self.width.min():g}): set "
+                              f"[domain] buffer to at least {2 * margin:g}")
+        return super().extend(positions, volumes, conserved, margin)
+
+    def update(self, previous, new, dt):
+        before, _ = self._regions(previous.positions)
+        buffer = np.flatnonzero(before >= 0)
+        gained = (new.volumes[buffer, None] * new.conserved[buffer]
+                  - previous.volumes[buffer, None] * previous.conserved[buffer])
+        np.add.at(self.left, before[buffer], gained)
+        inflow = np.array([kind == "inflow" for _, kind, *_ in self.open] + [False])
+        # The layers move with the velocity of their states at the start of the step,
+        # untouched by the truncated support at their far edge.
+        velocity = self.kernels.velocities(previous.conserved[buffer], new.dimension)
+        new.positions[buffer] = previous.positions[buffer] + dt * velocity
+        new.volumes[buffer] = previous.volumes[buffer]
+        fed = buffer[inflow[before[buffer]]]
+        new.conserved[fed] = previous.conserved[fed]
+        self.wrap(new.positions)
+        after, depth = self._regions(new.positions)
+        imposed = np.flatnonzero(inflow[after] | ((after < 0) & inflow[before]))
+        new.conserved[imposed] = self._inflow(new.time, new.positions[imposed])
+
+        extensive = new.volumes[:, None] * new.conserved
+        leaving = np.flatnonzero((before < 0) & (after >= 0))
+        np.add.at(self.left, after[leaving], extensive[leaving])
+        np.add.at(self.particles_left, after[leaving], 1)
+        entering = np.flatnonzero((before >= 0) & (after < 0))
+        np.subtract.at(self.left, before[entering], extensive[entering])
+        np.subtract.at(self.particles_left, before[entering], 1)
+        self._extrapolate(new, after)
+
+        fed = entering[inflow[before[entering]]]
+        spawned = new.positions[fed].copy()
+        for f, (_, _, axis, _, inward) in enumerate(self.open):
+            mine = before[fed] == f
+            spawned[mine, axis] -= inward * self.width[f]
+        kept = np.flatnonzero((after < 0) | (depth <= self.width[np.maximum(after, 0)]))
+        ids = np.arange(self.next_id, self.next_id + fed.size)
+        self.next_id += fed.size
+        return ParticleState(np.concatenate([new.positions[kept], spawned]),
+                             np.concatenate([new.volumes[kept], new.volumes[fed]]),
+                             np.concatenate([new.conserved[kept],
+                                             self._inflow(new.time, spawned)]),
+                             np.concatenate([new.ids[kept], ids]), new.time, new.step)
+
+    def _extrapolate(self, state, regions):
+        """Zero gradient at the outflow faces (in place): each particle beyond one takes
+        the state of the box particle nearest its mirror image in the face (its volume
+        stays the one it left the box with, which its spacing in the layer keeps)."""
+        for f, (_, kind, axis, plane, inward) in enumerate(self.open):
+            mine = np.flatnonzero(regions == f)
+            box = np.flatnonzero((regions < 0) & ((state.positions[:, axis] - plane) * inward
+                                                  <= self.width[f]))
+            if kind != "outflow" or mine.size == 0 or box.size == 0:
+                continue
+            mirrored = state.positions[mine].copy()
+            mirrored[:, axis] = 2.0 * plane - mirrored[:, axis]
+            _, nearest = cKDTree(state.positions[box]).query(mirrored)
+            state.conserved[mine] = state.conserved[box[nearest]]
+
+    def fluid(self, positions: np.ndarray) -> np.ndarray:
+        """Which particles ``(M,)`` are in the box (not in a buffer)."""
+        return self._regions(positions)[0] < 0
+
+    def attributes(self):
+        out = {"open_next_id": self.next_id, "open_buffer_width": self.width.copy()}
+        for f, (name, *_) in enumerate(self.open):
+            out[f"left_through_{name}"] = self.left[f].copy()
+            out[f"particles_left_through_{name}"] = int(self.particles_left[f])
+        return out
+
+
+@hookimpl
+def register_boundaries(register):
+    register(Open)
