@@ -16,7 +16,7 @@ HEIGHT = 0.5
 
 
 class WindTunnel(Case):
-    """Ideal gas with rho = 1 and sound speed 1 streaming along x at Mach ``mach``."""
+    """A stream of ideal gas (rho = 1, sound speed 1, Mach 2) in at x = 0, out at x = 1."""
 
     name = "wind-tunnel"
     dimension = 2

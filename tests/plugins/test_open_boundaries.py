@@ -8,6 +8,7 @@ change; bad open faces are refused with one line."""
 import h5py
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from sphfv import Simulation
 from sphfv.core.app.cli import main
@@ -108,10 +109,12 @@ def test_a_shock_leaves_through_an_outflow_face_as_if_the_tube_went_on(tmp_path)
     a, b = short.run(), long.run()
     assert short.boundary.attributes()["particles_left_through_x_upper"] > 20
     inside = short.boundary.fluid(a.positions)
-    _, mine, theirs = np.intersect1d(a.ids[inside], b.ids, return_indices=True)
-    here = short.primitives(a)[inside][mine]
-    there = long.primitives(b)[theirs]
-    assert mine.size == inside.sum()
+    # Matched by position, not id: a layer particle that enters has different ids in
+    # the two runs (each numbers its layers after its own particles).
+    distance, same = cKDTree(b.positions).query(a.positions[inside])
+    assert distance.max() < 0.05 / 200
+    here = short.primitives(a)[inside]
+    there = long.primitives(b)[same]
     scale = np.abs(there).max(axis=0)
     assert (np.abs(here - there).max(axis=0) < 3e-3 * scale).all()
 
