@@ -7,6 +7,7 @@ r"""Ideal-gas Euler equations in 1, 2 or 3 dimensions (paper eqs. 43-46).
     p = (\gamma - 1)\left(E - \tfrac12\rho|\mathbf v|^2\right).
 
 Conserved ``(rho, rho_vx, [rho_vy, [rho_vz]], E)``, primitive ``(rho, vx, [vy, [vz]], p)``.
+With ``gravity`` the right-hand side is the body force of equations/gravity.py.
 Particles move with the fluid velocity. Signal speeds along n: ``v.n -/+ c``,
 ``c = sqrt(gamma p / rho)``.
 """
@@ -15,11 +16,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 from pydantic import Field
 
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Equation, PluginParameters
+from .gravity import gravity_field, gravity_source, gravity_vector
 
 AXES = ("x", "y", "z")
 
@@ -85,6 +88,12 @@ def velocity(q, w, params, out):
         out[a] = w[1 + a]
 
 
+@njit(cache=True)
+def source(q, w, params, out):
+    """Gravity, ``g = params[1:4]`` (equations/gravity.py)."""
+    gravity_source(q, q[0], 1, q.shape[0] - 1, params, out)
+
+
 class Euler(Equation):
     """Compressible Euler equations of an ideal gas."""
 
@@ -96,6 +105,7 @@ class Euler(Equation):
         # OverflowError in orszag-tang's rho = gamma^2).
         gamma: float = Field(1.4, gt=1.0, le=10.0, description="ratio of specific heats "
                              "(> 1, at most 10)")
+        gravity: tuple[float, ...] = gravity_field()
 
     cons2prim = staticmethod(cons2prim)
     prim2cons = staticmethod(prim2cons)
@@ -103,7 +113,20 @@ class Euler(Equation):
     wave_speeds = staticmethod(wave_speeds)
     velocity = staticmethod(velocity)
     pressure = staticmethod(pressure)
+    source = staticmethod(source)
     fluid_layout = "density-momentum-energy"
+
+    def __init__(self, parameters=None, dimension=1):
+        super().__init__(parameters, dimension)
+        self.gravity = gravity_vector(self.parameters, dimension)
+
+    @property
+    def has_source(self):
+        return bool(self.gravity.any())
+
+    @property
+    def params(self):
+        return np.concatenate([super().params, self.gravity])
 
     @property
     def variables(self):

@@ -7,7 +7,8 @@ r"""Weakly compressible flow with the Tait law in 1, 2 or 3 dimensions (paper eq
     p = c_0^2\,(\rho - \rho_0).
 
 The pressure is relative (zero at the reference density ``rho0``), so it may be negative;
-there is no energy equation. Conserved ``(rho, rho_vx, [rho_vy, [rho_vz]])``, primitive
+there is no energy equation; with ``gravity`` the right-hand side is the body force
+of equations/gravity.py. Conserved ``(rho, rho_vx, [rho_vy, [rho_vz]])``, primitive
 ``(rho, vx, [vy, [vz]])``: the pressure is a function of the density and is not stored.
 Particles move with the fluid velocity. Signal speeds along n: ``v.n -/+ c0``, since
 ``dp/drho = c0^2`` for every state.
@@ -15,11 +16,13 @@ Particles move with the fluid velocity. Signal speeds along n: ``v.n -/+ c0``, s
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 from pydantic import Field
 
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Equation, PluginParameters
+from .gravity import gravity_field, gravity_source, gravity_vector
 
 AXES = ("x", "y", "z")
 
@@ -77,6 +80,12 @@ def velocity(q, w, params, out):
         out[a] = w[1 + a]
 
 
+@njit(cache=True)
+def source(q, w, params, out):
+    """Gravity, ``g = params[2:5]`` (equations/gravity.py)."""
+    gravity_source(q, q[0], 2, -1, params, out)
+
+
 class Tait(Equation):
     """Weakly compressible flow with the Tait law p = c0^2 (rho - rho0)."""
 
@@ -85,6 +94,7 @@ class Tait(Equation):
     class Parameters(PluginParameters):
         c0: float = Field(1.0, gt=0.0, description="speed of sound (> 0)")
         rho0: float = Field(1.0, gt=0.0, description="reference density, where p = 0 (> 0)")
+        gravity: tuple[float, ...] = gravity_field()
 
     cons2prim = staticmethod(cons2prim)
     prim2cons = staticmethod(prim2cons)
@@ -92,7 +102,20 @@ class Tait(Equation):
     wave_speeds = staticmethod(wave_speeds)
     velocity = staticmethod(velocity)
     pressure = staticmethod(pressure)
+    source = staticmethod(source)
     fluid_layout = "density-momentum"
+
+    def __init__(self, parameters=None, dimension=1):
+        super().__init__(parameters, dimension)
+        self.gravity = gravity_vector(self.parameters, dimension)
+
+    @property
+    def has_source(self):
+        return bool(self.gravity.any())
+
+    @property
+    def params(self):
+        return np.concatenate([super().params, self.gravity])
 
     @property
     def variables(self):

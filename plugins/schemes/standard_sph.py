@@ -82,6 +82,7 @@ from ...core.state import Derivatives, particle_spacing
 equation = kernel = eos = None  # bound per specialisation
 SUMMATION = False  # bound per specialisation: density by summation (else continuity)
 ENERGY = True  # bound per specialisation: the equation has a total energy variable
+HAS_SOURCE = False  # bound per specialisation: the equation has a source term
 DIM = 1  # bound per specialisation
 KAPPA = 1.0  # bound per specialisation: the kernel's normalisation in DIM dimensions
 
@@ -181,6 +182,17 @@ def force_particle(conserved, fields, settings, params, i, accumulated, q, w, sc
         dextensive[i, DIM + 1] = accumulated[DIM]
     density_rate = accumulated[accumulated.shape[0] - 1]
     dvolumes[i] = -fields[i, VOLUME] / fields[i, DENSITY] * density_rate
+    if HAS_SOURCE:
+        # The equation's source per unit volume at the SPH density, times the
+        # particle's volume m_i / rho_i (gravity: m_i g and m_i v_i.g).
+        rho = fields[i, DENSITY]
+        scale = rho / conserved[i, 0]
+        for v in range(q.shape[0]):
+            q[v] = conserved[i, v] * scale
+        equation.cons2prim(q, params, w)
+        equation.source(q, w, params, source)
+        for v in range(q.shape[0]):
+            dextensive[i, v] += fields[i, MASS] / rho * source[v]
 
 
 class StandardSPH(Scheme):
@@ -222,7 +234,7 @@ class StandardSPH(Scheme):
         bound = dict(equation=namespace("equation", equation.compiled_functions()),
                          eos=namespace("eos", {"pressure": pressure}), kernel=kernel_ns,
                          SUMMATION=self.summation, ENERGY=energy, DIM=dimension,
-                         KAPPA=self.kappa)
+                         KAPPA=self.kappa, HAS_SOURCE=equation.has_source)
         self.nacc = dimension + (2 if energy else 1)
         # The particle pass of the density fills the columns the forces read.
         columns = Columns(volume=1, mass=1, smoothing_length=1, density=1, pressure=1,

@@ -1,0 +1,51 @@
+r"""Uniform gravity as a body force of the fluid equations (Euler, Tait):
+
+.. math::
+    S(q) = \begin{pmatrix} 0 \\ \rho\,\mathbf g \\ \rho\mathbf v\cdot\mathbf g\end{pmatrix}
+
+(the energy row for equations with a total energy). It is linear in the conserved
+variables, so a scheme that evaluates it at its time nodes integrates it as exactly as
+its fluxes (docs/theory.md, "Body forces"). ``[equation] gravity`` holds ``g``, one
+component per space dimension; an empty vector (the default) means no body force and
+no source term in the compiled loops.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ..core.errors import ConfigError
+
+
+def gravity_field():
+    """The ``gravity`` parameter of a fluid equation."""
+    return Field((), description="gravitational acceleration g, one component per space "
+                                 "dimension (length/time^2); default: none")
+
+
+def gravity_vector(parameters, dimension: int) -> np.ndarray:
+    """``g`` padded to three components, after checking it has ``dimension`` (or none)."""
+    given = tuple(parameters.gravity)
+    if given and len(given) != dimension:
+        raise ConfigError(f"[equation] gravity has {len(given)} components; a "
+                          f"{dimension}D run needs {dimension}")
+    vector = np.zeros(3)
+    vector[:len(given)] = given
+    return vector
+
+
+@njit(cache=True)
+def gravity_source(q, rho, first, energy, params, out):
+    """``out = S(q)`` with ``g = params[first:first + d]``, the momentum rows after
+    ``rho`` (index 0) and the energy row ``energy`` (-1: none)."""
+    d = q.shape[0] - 1 if energy < 0 else q.shape[0] - 2
+    out[0] = 0.0
+    power = 0.0
+    for a in range(d):
+        g = params[first + a]
+        out[1 + a] = rho * g
+        power += q[1 + a] * g
+    if energy >= 0:
+        out[energy] = power
