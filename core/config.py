@@ -200,15 +200,17 @@ SECTIONS = {name: _section_model(name) for name in RunConfig.model_fields}
 
 
 def case_defaults(case, raw: dict) -> dict:
-    """A case's configuration defaults for ``raw``: its ``[equation]`` keys apply only to
-    the equation they were written for, not to another one the configuration chooses."""
+    """A case's configuration defaults for ``raw``: its ``[equation]``, ``[scheme]`` and
+    ``[reconstruction]`` keys apply only to the plugin they were written for, not to
+    another one the configuration chooses."""
     defaults = case.defaults()
-    equation = raw.get("equation")
-    chosen = equation.get("name") if isinstance(equation, dict) else None
-    written_for = defaults.get("equation", {}).get("name",
-                                                   EquationSection.model_fields["name"].default)
-    if chosen is not None and chosen != written_for:
-        defaults = {key: value for key, value in defaults.items() if key != "equation"}
+    for key, section in (("equation", EquationSection), ("scheme", SchemeSection),
+                         ("reconstruction", ReconstructionSection)):
+        given = raw.get(key)
+        chosen = given.get("name") if isinstance(given, dict) else None
+        written_for = defaults.get(key, {}).get("name", section.model_fields["name"].default)
+        if chosen is not None and chosen != written_for:
+            defaults = {name: value for name, value in defaults.items() if name != key}
     return defaults
 
 

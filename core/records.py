@@ -31,7 +31,8 @@ class PairContext:
     copies. ``neighbours (N, cap)`` and ``counts (N,)`` are the
     half pair lists (each pair once); they are empty when a reconstruction is prepared
     without pair fluxes (at t^n of an ADER step). ``primitives(q, w)`` fills ``w (M, nprim)`` with
-    the equation's compiled ``cons2prim``.
+    the equation's compiled ``cons2prim``. ``mirror (M, d)`` or None: -1 along each axis
+    an entry is a wall's mirror image across (``ExtendedParticles.mirror``).
     """
 
     positions: np.ndarray
@@ -44,6 +45,7 @@ class PairContext:
     counts: np.ndarray
     equation: Equation
     primitives: Any
+    mirror: np.ndarray | None = None
 
     def of_locals(self, values: np.ndarray) -> np.ndarray:
         """Per-particle ``values`` of the local particles extended to all M."""

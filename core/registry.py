@@ -58,6 +58,7 @@ BUILTIN_PLUGINS = (
     "sphfv.plugins.cases.sedov",
     "sphfv.plugins.cases.isentropic_vortex",
     "sphfv.plugins.cases.wind_tunnel",
+    "sphfv.plugins.cases.tank",
     "sphfv.plugins.writers",
 )
 

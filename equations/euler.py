@@ -22,7 +22,7 @@ from pydantic import Field
 
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Equation, PluginParameters
-from .gravity import gravity_field, gravity_source, gravity_vector
+from .gravity import gravity_field, gravity_source, gravity_vector, shift_pressure_rows, shift_pressure
 
 AXES = ("x", "y", "z")
 
@@ -94,6 +94,12 @@ def source(q, w, params, out):
     gravity_source(q, q[0], 1, q.shape[0] - 1, params, out)
 
 
+@njit(cache=True)
+def hydrostatic(w, normal, distance, params):
+    """``w`` in place, moved ``distance`` along ``normal`` in hydrostatic balance."""
+    shift_pressure(w, normal, distance, 1, params)
+
+
 class Euler(Equation):
     """Compressible Euler equations of an ideal gas."""
 
@@ -114,6 +120,8 @@ class Euler(Equation):
     velocity = staticmethod(velocity)
     pressure = staticmethod(pressure)
     source = staticmethod(source)
+    hydrostatic = staticmethod(hydrostatic)
+    compiled_names = Equation.compiled_names + ("hydrostatic",)
     fluid_layout = "density-momentum-energy"
 
     def __init__(self, parameters=None, dimension=1):
@@ -127,6 +135,14 @@ class Euler(Equation):
     @property
     def params(self):
         return np.concatenate([super().params, self.gravity])
+
+    def hydrostatic_states(self, primitive, displacement):
+        """Primitive states ``(G, nprim)`` moved by ``displacement (G, d)`` in
+        hydrostatic balance (what ``hydrostatic`` does to one state)."""
+        moved = np.array(primitive, float)
+        shift_pressure_rows(moved, np.ascontiguousarray(displacement, float), 1,
+                            self.params)
+        return moved
 
     @property
     def variables(self):

@@ -49,3 +49,39 @@ def gravity_source(q, rho, first, energy, params, out):
         power += q[1 + a] * g
     if energy >= 0:
         out[energy] = power
+
+
+@njit(cache=True)
+def shift_pressure(w, normal, distance, first, params):
+    """``w`` in place: the pressure (the last primitive) moved a ``distance`` along
+    ``normal`` in hydrostatic balance, ``p + rho g.(normal distance)``, with
+    ``g = params[first:first + d]``."""
+    drop = 0.0
+    for a in range(normal.shape[0]):
+        drop += params[first + a] * normal[a]
+    w[w.shape[0] - 1] += w[0] * drop * distance
+
+
+@njit(cache=True)
+def shift_density(w, normal, distance, first, sound_speed, params):
+    """``w`` in place: the density (the first primitive) of a barotropic liquid with
+    ``dp/drho = sound_speed^2`` moved a ``distance`` along ``normal`` in hydrostatic
+    balance, ``rho exp(g.(normal distance) / c0^2)``."""
+    drop = 0.0
+    for a in range(normal.shape[0]):
+        drop += params[first + a] * normal[a]
+    w[0] *= np.exp(drop * distance / (sound_speed * sound_speed))
+
+
+@njit(cache=True)
+def shift_pressure_rows(w, displacement, first, params):
+    """``shift_pressure`` of each row of ``w (G, nprim)`` by ``displacement (G, d)``."""
+    for k in range(w.shape[0]):
+        shift_pressure(w[k], displacement[k], 1.0, first, params)
+
+
+@njit(cache=True)
+def shift_density_rows(w, displacement, first, sound_speed, params):
+    """``shift_density`` of each row of ``w (G, nprim)`` by ``displacement (G, d)``."""
+    for k in range(w.shape[0]):
+        shift_density(w[k], displacement[k], 1.0, first, sound_speed, params)

@@ -22,7 +22,7 @@ from pydantic import Field
 
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Equation, PluginParameters
-from .gravity import gravity_field, gravity_source, gravity_vector
+from .gravity import gravity_field, gravity_source, gravity_vector, shift_density_rows, shift_density
 
 AXES = ("x", "y", "z")
 
@@ -86,6 +86,12 @@ def source(q, w, params, out):
     gravity_source(q, q[0], 2, -1, params, out)
 
 
+@njit(cache=True)
+def hydrostatic(w, normal, distance, params):
+    """``w`` in place, moved ``distance`` along ``normal`` in hydrostatic balance."""
+    shift_density(w, normal, distance, 2, params[0], params)
+
+
 class Tait(Equation):
     """Weakly compressible flow with the Tait law p = c0^2 (rho - rho0)."""
 
@@ -103,6 +109,8 @@ class Tait(Equation):
     velocity = staticmethod(velocity)
     pressure = staticmethod(pressure)
     source = staticmethod(source)
+    hydrostatic = staticmethod(hydrostatic)
+    compiled_names = Equation.compiled_names + ("hydrostatic",)
     fluid_layout = "density-momentum"
 
     def __init__(self, parameters=None, dimension=1):
@@ -116,6 +124,14 @@ class Tait(Equation):
     @property
     def params(self):
         return np.concatenate([super().params, self.gravity])
+
+    def hydrostatic_states(self, primitive, displacement):
+        """Primitive states ``(G, nprim)`` moved by ``displacement (G, d)`` in
+        hydrostatic balance (what ``hydrostatic`` does to one state)."""
+        moved = np.array(primitive, float)
+        shift_density_rows(moved, np.ascontiguousarray(displacement, float), 2,
+                           float(self.parameters.c0), self.params)
+        return moved
 
     @property
     def variables(self):

@@ -8,10 +8,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..core.errors import ConfigError
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Columns, PairContext, Reconstruction
+from ..core.particles import ParticleKernels
 
 OWN_CONSERVED = OWN_PRIMITIVE = 0  # bound per specialisation: FirstOrder.layout
+equation = None  # bound per specialisation
 
 
 @njit(cache=True)
@@ -20,6 +23,14 @@ def constant_midpoint_state(fields, column, i, normal, distance, params, q_out, 
         q_out[v] = fields[i, column + OWN_CONSERVED + v]
     for v in range(w_out.shape[0]):
         w_out[v] = fields[i, column + OWN_PRIMITIVE + v]
+
+
+@njit(cache=True)
+def hydrostatic_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out):
+    for v in range(w_out.shape[0]):
+        w_out[v] = fields[i, column + OWN_PRIMITIVE + v]
+    equation.hydrostatic(w_out, normal, distance, params)
+    equation.prim2cons(w_out, params, q_out)
 
 
 class FirstOrder(Reconstruction):
@@ -52,6 +63,48 @@ class FirstOrder(Reconstruction):
         return out
 
 
+class Hydrostatic(FirstOrder):
+    """Piecewise hydrostatic states: q_i moved to x_ij in hydrostatic balance under
+    the equation's gravity (first order, well balanced; docs/theory.md, "Body forces")."""
+
+    name = "hydrostatic"
+    midpoint_state = staticmethod(hydrostatic_midpoint_state)
+
+    def prepare(self, context: PairContext, out: np.ndarray) -> None:
+        # A wall's mirror image stands for the liquid continued beyond the wall in
+        # hydrostatic balance: its state is its source's moved to where it is, so that
+        # both sides of the wall meet in the same state at every pair midpoint.
+        super().prepare(context, out)
+        if context.mirror is None:
+            return
+        n = context.n_local
+        images = n + np.flatnonzero((context.mirror[n:] < 0.0).any(axis=1))
+        if images.size == 0:
+            return
+        equation = context.equation
+        layout = self.layout(equation)
+        primitive = layout.block(out, "own_primitive")
+        displacement = context.positions[images] - context.positions[context.source[images]]
+        primitive[images] = equation.hydrostatic_states(primitive[images], displacement)
+        layout.block(out, "own_conserved")[images] = self._kernels(equation).conserved(
+            primitive[images])
+
+    def _kernels(self, equation):
+        if getattr(self, "_particle_kernels", None) is None or \
+                self._particle_kernels.equation is not equation:
+            self._particle_kernels = ParticleKernels(equation)
+        return self._particle_kernels
+
+    def compiled_constants(self, equation, dimension):
+        if getattr(equation, "hydrostatic", None) is None or not equation.has_source:
+            raise ConfigError(f"[reconstruction] name = 'hydrostatic' needs an equation "
+                              f"with gravity and its hydrostatic balance (euler or tait "
+                              f"with [equation] gravity); '{equation.name}' has "
+                              f"{'no gravity' if getattr(equation, 'hydrostatic', None) else 'none'}")
+        return super().compiled_constants(equation, dimension)
+
+
 @hookimpl
 def register_reconstructions(register):
     register(FirstOrder)
+    register(Hydrostatic)

@@ -213,7 +213,7 @@ class Vila(ReconstructingScheme):
         no_pairs = np.empty((0, 0), np.int64)
         context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, ext.source,
                               no_pairs, np.empty(0, np.int64), self.equation,
-                              self.particles.primitives)
+                              self.particles.primitives, ext.mirror)
         self.reconstruction.prepare(context, columns.block(fields, "reconstruction"))
         self._mirror(columns.block(fields, "reconstruction"), ext, self.reconstruction)
         return Reconstructed(ext, fields, column)
@@ -380,7 +380,8 @@ class Vila(ReconstructingScheme):
         if midpoints is None:
             context = PairContext(ext.positions, ext.volumes, ext.conserved,
                                   hood.smoothing_length, n, ext.source, hood.neighbours,
-                                  hood.counts, self.equation, self.particles.primitives)
+                                  hood.counts, self.equation, self.particles.primitives,
+                                  ext.mirror)
             self.reconstruction.prepare(context, fluxes.block(fields, "reconstruction"))
         else:
             fluxes.block(fields, "reconstruction")[:] = hood.of_locals(midpoints.rows)
