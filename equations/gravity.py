@@ -26,8 +26,9 @@ def gravity_field():
 
 
 def gravity_vector(parameters, dimension: int) -> np.ndarray:
-    """``g`` padded to three components, after checking it has ``dimension`` (or none)."""
-    given = tuple(parameters.gravity)
+    """``g`` padded to three components, after checking it has ``dimension`` (or none;
+    also for a subclass whose ``Parameters`` declare no ``gravity``)."""
+    given = tuple(getattr(parameters, "gravity", ()))
     if given and len(given) != dimension:
         raise ConfigError(f"[equation] gravity has {len(given)} components; a "
                           f"{dimension}D run needs {dimension}")
