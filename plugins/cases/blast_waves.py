@@ -7,6 +7,9 @@ spacing) of volume 2 pi r_k dx / n_k, so the volumes add up to pi 1.5^2 exactly.
 state is the inner one for r <= 0.5. The reference is the 1D radial Euler solution with
 the geometric source term (Toro 17.5), ``sphfv.plugins.reference.radial``.
 
+``ep1-3d`` is EP1's states in 3D (beyond the paper): a cubic lattice cut to the ball of
+radius 1.5, against the radial solution with the spherical source (alpha = 2).
+
 ``ep1-periodic`` is the paper's performance benchmark (section 3.1.1): the EP1 state on
 the periodic square [-1.5, 1.5]^2 filled by a Cartesian lattice, 150 x 150 = 22,500
 particles at the default dx = 0.02.
@@ -47,8 +50,8 @@ def ring_lattice(dx: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 @lru_cache(maxsize=16)
-def _radial(inner, outer, time, gamma, cells):
-    return radial_solution(inner, outer, INNER_RADIUS, time, gamma, RADIUS, cells, 1)
+def _radial(inner, outer, time, gamma, cells, alpha):
+    return radial_solution(inner, outer, INNER_RADIUS, time, gamma, RADIUS, cells, alpha)
 
 
 class _BlastWave(Case):
@@ -84,16 +87,20 @@ class _BlastWave(Case):
             "p": np.where(inside, self.inner[2], self.outer[2])})
 
     def reference(self, equation, time, positions):
+        """The radial solution with the geometric source of d dimensions (alpha = d - 1)."""
+        dimension = positions.shape[1]
         r_grid, rho, u, p = _radial(self.inner, self.outer, float(time),
                                     float(equation.parameters.gamma),
-                                    self.parameters.reference_cells)
-        r = np.hypot(positions[:, 0], positions[:, 1])
+                                    self.parameters.reference_cells, dimension - 1)
+        r = np.linalg.norm(positions, axis=1)
         radial_velocity = np.interp(r, r_grid, u)
+        fields = {"rho": np.interp(r, r_grid, rho)}
         with np.errstate(invalid="ignore", divide="ignore"):
-            cos = np.where(r > 0, positions[:, 0] / r, 0.0)
-            sin = np.where(r > 0, positions[:, 1] / r, 0.0)
-        return {"rho": np.interp(r, r_grid, rho), "vx": radial_velocity * cos,
-                "vy": radial_velocity * sin, "p": np.interp(r, r_grid, p)}
+            for axis in range(dimension):
+                direction = np.where(r > 0, positions[:, axis] / r, 0.0)
+                fields["v" + "xyz"[axis]] = radial_velocity * direction
+        fields["p"] = np.interp(r, r_grid, p)
+        return fields
 
 
 class EP1(_BlastWave):
@@ -112,6 +119,37 @@ class EP2(_BlastWave):
     inner = (3.0, 0.0, 1000.0)
     outer = (2.0, 0.0, 0.1)
     t_end = 0.02
+
+
+class EP1Sphere(_BlastWave):
+    """Spherical blast wave, EP1's states in 3D: inside r = 0.5 of a ball of radius 1.5."""
+
+    name = "ep1-3d"
+    dimension = 3
+    inner, outer, t_end = EP1.inner, EP1.outer, EP1.t_end
+    # A cubic lattice cut to the ball fills pi / 6 of its bounding cube.
+    fill = math.pi / 6.0
+
+    def extent(self):
+        """The bounding cube of the ball of radius 1.5."""
+        return (2.0 * RADIUS,) * 3
+
+    @classmethod
+    def defaults(cls):
+        # 113,000 particles; EP1's dx = 0.02 would make 1.8 million.
+        return {**super().defaults(), "case": {"dx": 0.05}}
+
+    def particles(self, equation):
+        count = int(round(2.0 * RADIUS / self.dx))
+        width = 2.0 * RADIUS / count
+        axis = -RADIUS + (np.arange(count) + 0.5) * width
+        lattice = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+        radius = np.linalg.norm(lattice, axis=1)
+        positions = lattice[radius <= RADIUS]
+        inside = radius[radius <= RADIUS] <= INNER_RADIUS
+        return InitialParticles(positions, np.full(positions.shape[0], width ** 3), {
+            "rho": np.where(inside, self.inner[0], self.outer[0]), "vx": 0.0, "vy": 0.0,
+            "vz": 0.0, "p": np.where(inside, self.inner[2], self.outer[2])})
 
 
 class EP1Periodic(Case):
@@ -148,3 +186,4 @@ def register_cases(register):
     register(EP1)
     register(EP2)
     register(EP1Periodic)
+    register(EP1Sphere)
