@@ -22,7 +22,7 @@ from pydantic import Field
 
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Equation, PluginParameters
-from .gravity import gravity_field, gravity_source, gravity_vector, shift_pressure_rows, shift_pressure
+from .gravity import Gravity, gravity_field, gravity_source, shift_pressure_rows, shift_pressure
 
 AXES = ("x", "y", "z")
 
@@ -100,7 +100,7 @@ def hydrostatic(w, normal, distance, params):
     shift_pressure(w, normal, distance, 1, params)
 
 
-class Euler(Equation):
+class Euler(Gravity, Equation):
     """Compressible Euler equations of an ideal gas."""
 
     name = "euler"
@@ -123,18 +123,6 @@ class Euler(Equation):
     hydrostatic = staticmethod(hydrostatic)
     compiled_names = Equation.compiled_names + ("hydrostatic",)
     fluid_layout = "density-momentum-energy"
-
-    def __init__(self, parameters=None, dimension=1):
-        super().__init__(parameters, dimension)
-        self.gravity = gravity_vector(self.parameters, dimension)
-
-    @property
-    def has_source(self):
-        return bool(self.gravity.any())
-
-    @property
-    def params(self):
-        return np.concatenate([super().params, self.gravity])
 
     def hydrostatic_states(self, primitive, displacement):
         """Primitive states ``(G, nprim)`` moved by ``displacement (G, d)`` in

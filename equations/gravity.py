@@ -37,6 +37,24 @@ def gravity_vector(parameters, dimension: int) -> np.ndarray:
     return vector
 
 
+class Gravity:
+    """What a fluid equation with a ``gravity`` field in its ``Parameters`` shares (a
+    base before :class:`Equation`): ``gravity`` (3,), ``g`` padded with zeros; a source
+    term only when it is not zero; ``params`` followed by ``g``."""
+
+    def __init__(self, parameters=None, dimension=1):
+        super().__init__(parameters, dimension)
+        self.gravity = gravity_vector(self.parameters, dimension)
+
+    @property
+    def has_source(self):
+        return bool(self.gravity.any())
+
+    @property
+    def params(self):
+        return np.concatenate([super().params, self.gravity])
+
+
 @njit(cache=True)
 def gravity_source(q, rho, first, energy, params, out):
     """``out = S(q)`` with ``g = params[first:first + d]``, the momentum rows after
@@ -53,14 +71,20 @@ def gravity_source(q, rho, first, energy, params, out):
 
 
 @njit(cache=True)
+def _drop(normal, first, params):
+    """``g.normal`` with ``g = params[first:first + d]``."""
+    drop = 0.0
+    for a in range(normal.shape[0]):
+        drop += params[first + a] * normal[a]
+    return drop
+
+
+@njit(cache=True)
 def shift_pressure(w, normal, distance, first, params):
     """``w`` in place: the pressure (the last primitive) moved a ``distance`` along
     ``normal`` in hydrostatic balance, ``p + rho g.(normal distance)``, with
     ``g = params[first:first + d]``."""
-    drop = 0.0
-    for a in range(normal.shape[0]):
-        drop += params[first + a] * normal[a]
-    w[w.shape[0] - 1] += w[0] * drop * distance
+    w[w.shape[0] - 1] += w[0] * _drop(normal, first, params) * distance
 
 
 @njit(cache=True)
@@ -68,10 +92,7 @@ def shift_density(w, normal, distance, first, sound_speed, params):
     """``w`` in place: the density (the first primitive) of a barotropic liquid with
     ``dp/drho = sound_speed^2`` moved a ``distance`` along ``normal`` in hydrostatic
     balance, ``rho exp(g.(normal distance) / c0^2)``."""
-    drop = 0.0
-    for a in range(normal.shape[0]):
-        drop += params[first + a] * normal[a]
-    w[0] *= np.exp(drop * distance / (sound_speed * sound_speed))
+    w[0] *= np.exp(_drop(normal, first, params) * distance / (sound_speed * sound_speed))
 
 
 @njit(cache=True)

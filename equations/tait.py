@@ -22,7 +22,7 @@ from pydantic import Field
 
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Equation, PluginParameters
-from .gravity import gravity_field, gravity_source, gravity_vector, shift_density_rows, shift_density
+from .gravity import Gravity, gravity_field, gravity_source, shift_density_rows, shift_density
 
 AXES = ("x", "y", "z")
 
@@ -92,7 +92,7 @@ def hydrostatic(w, normal, distance, params):
     shift_density(w, normal, distance, 2, params[0], params)
 
 
-class Tait(Equation):
+class Tait(Gravity, Equation):
     """Weakly compressible flow with the Tait law p = c0^2 (rho - rho0)."""
 
     name = "tait"
@@ -112,18 +112,6 @@ class Tait(Equation):
     hydrostatic = staticmethod(hydrostatic)
     compiled_names = Equation.compiled_names + ("hydrostatic",)
     fluid_layout = "density-momentum"
-
-    def __init__(self, parameters=None, dimension=1):
-        super().__init__(parameters, dimension)
-        self.gravity = gravity_vector(self.parameters, dimension)
-
-    @property
-    def has_source(self):
-        return bool(self.gravity.any())
-
-    @property
-    def params(self):
-        return np.concatenate([super().params, self.gravity])
 
     def hydrostatic_states(self, primitive, displacement):
         """Primitive states ``(G, nprim)`` moved by ``displacement (G, d)`` in
