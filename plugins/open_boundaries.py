@@ -31,8 +31,8 @@ FACE_NAMES = tuple(f"{axis}_{side}" for axis in "xyz" for side in ("lower", "upp
 
 
 class Open(Wall):
-    """Inflow and outflow faces (``domain.faces``), with walls and periodic axes as
-    :class:`Wall` and :class:`Periodic` make them."""
+    """Inflow and outflow faces ([domain] faces), with the walls and periodic axes of
+    the other faces (as the wall and periodic boundaries make them)."""
 
     name = "open"
 
