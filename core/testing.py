@@ -69,6 +69,13 @@ def perturbed_lattice(count: int, dimension: int, rng: np.random.Generator,
     return grid, volumes
 
 
+def extensive_totals(state) -> np.ndarray:
+    """``sum_i V_i q_i`` per conserved variable and then ``sum_i V_i``, (nvar + 1,): what
+    a conservative scheme keeps to round-off in a periodic box."""
+    extensive = state.volumes[:, None] * state.conserved
+    return np.concatenate([extensive.sum(axis=0), [state.volumes.sum()]])
+
+
 def front_position(x: np.ndarray, values: np.ndarray, behind: float, ahead: float) -> float:
     """Where ``values`` sampled at ``x (N,)`` last fall through ``(behind + ahead) / 2``
     going towards larger x (a shock running into the state ``ahead < behind``), by

@@ -6,11 +6,14 @@ r"""The Vila–Ben Moussa scheme (paper eqs. 2-4, with NOTES.md's reading of eq.
     \frac{d}{dt} r_i = w_i,
 
 with the pair area ``A_ij`` (direction ``m_ij``): ``2 V_i V_j grad W_ij`` for the kernel
-geometry (the paper's), plus ``lambda_i - lambda_j`` for the closed geometry
-(``sphfv.core.geometry``); ``grad W_ij = grad_i W(|r_i - r_j|, h_ij)``,
+geometry (the paper's) or, with ``areas = "corrected"``, ``V_i V_j (B_i + B_j) grad W_ij``
+(``B_i`` the inverse of ``sum_j V_j grad W_ij (x) r_ij``), plus ``lambda_i - lambda_j``
+for the closed geometry (``sphfv.core.geometry``); ``grad W_ij = grad_i W(|r_i - r_j|, h_ij)``,
 ``h_i = sigma V_i^(1/d)``; ``G_ij`` the Riemann solver's flux along ``m_ij`` between the
 midpoint states of the reconstruction, in the frame of the interface, whose normal
-speed ``w_ij`` is the mean of the two particles' velocities ``w`` along ``m_ij``;
+speed ``w_ij`` is the mean of the two particles' velocities ``w`` along ``m_ij``
+(``pair_flux = "third-order"`` subtracts 1/6 of the second difference of the flux
+function through the particles and the midpoint);
 ``H_i = F(q_i) - q_i (x) w_i``; the particle velocity ``w_i`` is the fluid's
 (Lagrangian), zero (Eulerian) or the fluid's plus a shifting velocity. ``chi_i = 1`` in
 the *consistent* form of the kernel geometry (a uniform state stays uniform on any
@@ -45,7 +48,8 @@ from ...core.specialise import namespace
 from ...core.state import Derivatives, particle_spacing
 from .vila_interactions import (EULERIAN, LAGRANGIAN, SHIFTED, cone_axes,
                                 divergence_pair, divergence_particle, geometry_pair,
-                                geometry_particle, quality_pair, quality_particle,
+                                geometry_particle, moment_pair, moment_particle,
+                                quality_pair, quality_particle,
                                 vila_pair, vila_particle, volume_pair, volume_particle)
 
 # The initial recomputed volumes: the fixed point of V = 1 / sum_j W(r_ij, h_ij(V)).
@@ -64,6 +68,11 @@ class Vila(ReconstructingScheme):
                                   "closed: plus the least-norm antisymmetric correction that "
                                   "makes sum_j A_ij = 0 for every particle (conservative and "
                                   "free-stream preserving)")
+        areas: Literal["kernel", "corrected"] = Field(
+            "kernel", description="kernel: 2 V_i V_j grad W_ij (the paper's); corrected: "
+                                  "V_i V_j (B_i + B_j) grad W_ij with B_i the inverse of "
+                                  "sum_j V_j grad W_ij (x) (x_j - x_i) (linear fields exact "
+                                  "on a lattice); either geometry")
         form: Literal["consistent", "conservative"] | None = Field(
             None, description="kernel geometry only: consistent: eq. (2) with H_i "
                               "(free-stream preserving; the default); conservative: without "
@@ -88,6 +97,10 @@ class Vila(ReconstructingScheme):
         closure_iterations: int = Field(20000, ge=1, le=100_000, description="closed "
                                         "geometry: conjugate gradient iterations at most "
                                         "per solve")
+        pair_flux: Literal["midpoint", "third-order"] = Field(
+            "midpoint", description="midpoint: the Riemann flux between the midpoint states "
+                                    "(the paper's); third-order: minus 1/6 of the second "
+                                    "difference of the flux function along the pair")
         volume: Literal["evolved", "recomputed"] = Field(
             "evolved", description="evolved: V_i by dV/dt (eq. 3); recomputed: V_i = 1 / "
                                    "sum_j W(r_ij, h_ij) from the particle set after every "
@@ -115,6 +128,7 @@ class Vila(ReconstructingScheme):
         self.search = PairSearch(dimension)
         parameters = self.parameters
         self.closed = parameters.geometry == "closed"
+        self.corrected = parameters.areas == "corrected"
         domain = boundary.domain
         self.free_edges = domain is None or not all(domain.periodic)
         self.motion = {"lagrangian": LAGRANGIAN, "eulerian": EULERIAN,
@@ -134,7 +148,8 @@ class Vila(ReconstructingScheme):
             axes = cone_axes(dimension) if self.closed and self.free_edges else np.zeros((0, dimension))
             self._geometry_pass = self._pair_pass(
                 {"pair": geometry_pair, "particle": geometry_particle},
-                Columns(volume=1, smoothing_length=1), 2 * dimension + 2 + axes.shape[0],
+                Columns(volume=1, smoothing_length=1, renormalisation=dimension ** 2),
+                2 * dimension + 2 + axes.shape[0],
                 equation=equation_ns, kernel=kernel_ns, CONES=axes.shape[0], CONE_AXES=axes)
         if self.closed and boundary.mirrors:
             raise ConfigError("[scheme] geometry = 'closed' does not work with walls yet "
@@ -143,6 +158,7 @@ class Vila(ReconstructingScheme):
         self.closure = Closure(dimension, parameters.closure_tolerance,
                                parameters.closure_iterations) if self.closed else None
         self._divergence_pass = None
+        self._moment_pass = None
         self._quality_pass = None
         self._volume_pass = None
 
@@ -163,12 +179,15 @@ class Vila(ReconstructingScheme):
         # The shifting velocity last: the other columns do not depend on the motion.
         columns = Columns(volume=1, correction=d if self.closed else 0,
                           edge=1 if self.closed else 0,
+                          renormalisation=d * d if self.corrected else 0,
                           reconstruction=states.columns(equation),
                           shift=d if self.motion == SHIFTED else 0)
         cached = self._flux_passes[states] = self._pair_pass(
             {"pair": vila_pair, "particle": vila_particle}, columns, equation.nvar + 1 + d,
             TIME_WEIGHTS=time_weights, TIME_STRIDE=time_stride,
             HAS_SOURCE=equation.has_source, CONSISTENT=consistent, CLOSED=self.closed,
+            CORRECTED=self.corrected,
+            SECOND_DIFFERENCE=self.parameters.pair_flux == "third-order",
             equation=self._equation_ns, riemann=self._riemann_ns,
             reconstruction=states.compiled_namespace(equation, d, self._equation_ns))
         return cached
@@ -241,13 +260,46 @@ class Vila(ReconstructingScheme):
         pair_pass.block(fields, "smoothing_length")[:, 0] = hood.smoothing_length
         return fields
 
-    def geometry(self, hood):
+    def renormalisation(self, hood) -> np.ndarray:
+        """The extended particles' ``B (M, d * d)``, row-major: the inverse of
+        ``sum_j V_j grad_i W_ij (x) (x_j - x_i)`` for the corrected areas, the identity
+        for the kernel areas; a mirror image's B is its source's, reflected."""
+        d = self.dimension
+        if not self.corrected:
+            return np.broadcast_to(np.eye(d).ravel(), (hood.extended_size, d * d))
+        if self._moment_pass is None:
+            self._moment_pass = self._pair_pass(
+                {"pair": moment_pair, "particle": moment_particle}, Columns(volume=1), d * d)
+        n = hood.size
+        fields = self._moment_pass.fields(hood.extended_size)
+        self._moment_pass.block(fields, "volume")[:, 0] = hood.particles.volumes
+        moments = np.empty((n, d * d))
+        self._moment_pass.run(hood, fields, (), self.params, hood.particles.conserved,
+                              moments, np.empty(n), np.empty((n, self.equation.nvar)))
+        determinant = np.linalg.det(moments.reshape(n, d, d))
+        singular = np.abs(determinant) <= 1e-12 * np.max(np.abs(moments), axis=1) ** d
+        if np.any(singular):
+            first = int(np.flatnonzero(singular)[0])
+            where = ", ".join(f"{x:.6g}" for x in hood.particles.positions[first])
+            raise ConfigError(f"[scheme] areas = 'corrected': the moment matrix sum_j V_j "
+                              f"grad W_ij (x) r_ij of the particle at ({where}) is "
+                              f"singular (too few neighbours); use areas = 'kernel' or a "
+                              f"larger sigma")
+        inverse = hood.of_locals(np.linalg.inv(moments.reshape(n, d, d)))
+        mirror = hood.particles.mirror
+        if mirror is not None:
+            inverse = inverse * mirror[:, :, None] * mirror[:, None, :]
+        return inverse.reshape(-1, d * d)
+
+    def geometry(self, hood, renormalisation=None):
         """The kernel areas' sums of the local particles of ``hood``: ``closure (N, d)``
         = ``sum_j A_ij / V_i``, ``area (N,)`` = ``sum_j |A_ij| / V_i``, the shifting
         velocity ``shift (N, d)`` and the particles with an empty cone ``(N,)`` (closed
         geometry with free edges)."""
         n, d = hood.size, self.dimension
         fields = self._kernel_fields(self._geometry_pass, hood)
+        self._geometry_pass.block(fields, "renormalisation")[:] = (
+            self.renormalisation(hood) if renormalisation is None else renormalisation)
         settings = (self.kappa, self.parameters.shifting, self.parameters.free_surface,
                     self.parameters.shifting_repulsion)
         closure, area, shift = np.empty((n, d)), np.empty(n), np.empty((n, d + 1))
@@ -266,15 +318,17 @@ class Vila(ReconstructingScheme):
         if self._quality_pass is None:
             self._quality_pass = self._pair_pass(
                 {"pair": quality_pair, "particle": quality_particle},
-                Columns(volume=1, correction=d), d + d * d + 1)
+                Columns(volume=1, correction=d, renormalisation=d * d), d + d * d + 1)
         quality_pass = self._quality_pass
         fields = quality_pass.fields(hood.extended_size)
         quality_pass.block(fields, "volume")[:, 0] = hood.particles.volumes
+        renormalisation = self.renormalisation(hood)
+        quality_pass.block(fields, "renormalisation")[:] = renormalisation
         edge = np.zeros(n, np.bool_)
         correction = quality_pass.block(fields, "correction")
         correction[:] = 0.0
         if self.closed:
-            lambdas, edge, _ = self._correction(state, hood)
+            lambdas, edge, _ = self._correction(state, hood, renormalisation)
             correction[:] = hood.of_locals(lambdas)
         closure, area, reproduction = np.empty((n, d)), np.empty(n), np.empty((n, d * d))
         self._quality_pass.run(hood, fields, (1.0 if self.closed else 0.0,), self.params,
@@ -282,12 +336,12 @@ class Vila(ReconstructingScheme):
         return {"closure": closure, "area": area, "reproduction": reproduction.reshape(n, d, d),
                 "edge": edge}
 
-    def _correction(self, state, hood):
+    def _correction(self, state, hood, renormalisation):
         """From one pass over the pairs: the closed geometry's ``lambda (N, d)`` and
         free-edge marks ``(N,)`` (None and none marked for the kernel geometry), and
         the shifting velocity ``(N, d)``."""
         n = state.size
-        closure, area, shift, empty = self.geometry(hood)
+        closure, area, shift, empty = self.geometry(hood, renormalisation)
         edge = np.zeros(n, np.bool_)
         if not self.closed:
             return None, edge, shift
@@ -366,8 +420,11 @@ class Vila(ReconstructingScheme):
         fields = fluxes.fields(hood.extended_size)
         fluxes.block(fields, "volume")[:, 0] = ext.volumes
         timings = {}
+        renormalisation = self.renormalisation(hood)
+        if self.corrected:
+            fluxes.block(fields, "renormalisation")[:] = renormalisation
         if self._geometry_pass is not None:
-            correction, edge, shift = self._correction(state, hood)
+            correction, edge, shift = self._correction(state, hood, renormalisation)
             if self.closed:
                 fluxes.block(fields, "correction")[:] = hood.of_locals(correction)
                 fluxes.block(fields, "edge")[:, 0] = hood.of_locals(edge.astype(float))

@@ -25,6 +25,9 @@ LAGRANGIAN, EULERIAN, SHIFTED = 0, 1, 2
 # (weights, and the column offset of each time node's data); one node for all but ADER.
 TIME_WEIGHTS = (1.0,)
 TIME_STRIDE = 0
+# Bound per specialisation: subtract from each pair flux 1/6 of the second difference
+# of the flux function along the pair (docs/theory.md, "Third-order pair fluxes").
+SECOND_DIFFERENCE = False
 
 # Free edges of the closed geometry: a particle is on one when one of the cones of
 # half-angle 45 degrees around the directions of {-1, 0, 1}^d (2 in 1D, 8 in 2D, 26 in
@@ -49,6 +52,68 @@ def cone_axes(dimension: int) -> np.ndarray:
 # else 0), the midpoint states' data and the shifting velocity (d); the smoothing
 # length of the kernel sums; the vector field of the divergence.
 VOLUME = CORRECTION = EDGE = RECONSTRUCTION = SHIFT = SMOOTHING_LENGTH = VELOCITY = 0
+# Bound per specialisation: the first column of the renormalisation matrices B_i (d x d,
+# row-major) of the corrected areas, and whether the flux pass reads them (the other
+# passes always do: B_i = I gives the kernel areas).
+RENORMALISATION = 0
+CORRECTED = False
+
+
+@njit(cache=True, inline="always")
+def renormalised_normal(fields, i, j, normal, a):
+    """Component a of ``(B_i + B_j) n``: the corrected areas' direction (unnormalised),
+    ``2 n`` where both B are the identity."""
+    d = normal.shape[0]
+    value = 0.0
+    for b in range(d):
+        value += (fields[i, RENORMALISATION + a * d + b]
+                  + fields[j, RENORMALISATION + a * d + b]) * normal[b]
+    return value
+
+
+@njit(cache=True, inline="always")
+def _moving_flux(q, w, direction, frame, params, scratch, sign, out):
+    """out += sign (F(q) . m - q frame): the flux in a frame moving at ``frame``."""
+    equation.flux(q, w, direction, params, scratch)
+    for v in range(out.shape[0]):
+        out[v] += sign * (scratch[v] - q[v] * frame)
+
+
+@njit(cache=True, inline="always")
+def _particle_speed(fields, i, q, w, direction, motion, params, scratch):
+    """w_i . m: particle i's velocity along m (zero for fixed particles)."""
+    if motion == EULERIAN:
+        return 0.0
+    equation.velocity(q, w, params, scratch)
+    speed = 0.0
+    for a in range(direction.shape[0]):
+        speed += scratch[a] * direction[a]
+        if motion == SHIFTED:
+            speed += fields[i, SHIFT + a] * direction[a]
+    return speed
+
+
+@njit(cache=True)
+def second_difference(fields, column, i, j, direction, frame, motion, params,
+                      q_minus, w_minus, q_plus, w_plus, scratch, out):
+    """``out = (H_i + H_j - H(q-) - H(q+)) / 6`` and the same of the interface speed
+    (returned): 1/6 of the second difference of the moving-frame flux ``H(q) = F(q).m -
+    q w.m`` between the particles and the pair's midpoint states, which the midpoint
+    flux needs subtracted to be a third-order pair flux on a symmetric particle set."""
+    nvar = out.shape[0]
+    for v in range(nvar):
+        out[v] = 0.0
+    _moving_flux(q_minus, w_minus, direction, frame, params, scratch, -1.0, out)
+    _moving_flux(q_plus, w_plus, direction, frame, params, scratch, -1.0, out)
+    reconstruction.midpoint_state(fields, column, i, direction, 0.0, params, q_minus, w_minus)
+    speed_i = _particle_speed(fields, i, q_minus, w_minus, direction, motion, params, scratch)
+    _moving_flux(q_minus, w_minus, direction, speed_i, params, scratch, 1.0, out)
+    reconstruction.midpoint_state(fields, column, j, direction, 0.0, params, q_plus, w_plus)
+    speed_j = _particle_speed(fields, j, q_plus, w_plus, direction, motion, params, scratch)
+    _moving_flux(q_plus, w_plus, direction, speed_j, params, scratch, 1.0, out)
+    for v in range(nvar):
+        out[v] /= 6.0
+    return (speed_i + speed_j - 2.0 * frame) / 6.0
 
 
 @njit(cache=True)
@@ -60,12 +125,14 @@ def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minu
     volume_j = fields[j, VOLUME]
     # The pair's area A_ij = |A_ij| m_ij; the accumulators hold A_ij / V_i for i and
     # A_ji / V_j = -A_ij / V_j for j (the particle terms multiply by the volume).
-    direction = vector if CLOSED else normal
-    if CLOSED:
+    direction = vector if CLOSED or CORRECTED else normal
+    if CLOSED or CORRECTED:
         area2 = 0.0
         for a in range(d):
-            direction[a] = (2.0 * volume_i * volume_j * grad_w * normal[a]
-                            + fields[i, CORRECTION + a] - fields[j, CORRECTION + a])
+            along = renormalised_normal(fields, i, j, normal, a) if CORRECTED else 2.0 * normal[a]
+            direction[a] = volume_i * volume_j * grad_w * along
+            if CLOSED:
+                direction[a] += fields[i, CORRECTION + a] - fields[j, CORRECTION + a]
             area2 += direction[a] * direction[a]
         area = np.sqrt(area2)
         inverse = 1.0 / area if area > 0.0 else 0.0
@@ -109,6 +176,15 @@ def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minu
             out_j[v] = (out_j[v] if k > 0 else 0.0) + factor_j * flux[v]
         out_i[nvar] = (out_i[nvar] if k > 0 else 0.0) + factor_i * frame
         out_j[nvar] = (out_j[nvar] if k > 0 else 0.0) + factor_j * frame
+        if SECOND_DIFFERENCE:
+            correction = second_difference(fields, column, i, j, direction, frame,
+                                           motion, params, q_minus, w_minus,
+                                           q_plus, w_plus, scratch_minus, flux)
+            for v in range(nvar):
+                out_i[v] -= factor_i * flux[v]
+                out_j[v] -= factor_j * flux[v]
+            out_i[nvar] -= factor_i * correction
+            out_j[nvar] -= factor_j * correction
     for a in range(d):
         out_i[nvar + 1 + a] = weight_i * direction[a]
         out_j[nvar + 1 + a] = weight_j * direction[a]
@@ -171,11 +247,11 @@ def _repulsion(coefficient, r, spacing, h):
 @njit(cache=True)
 def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus,
                   q_plus, w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
-    """The kernel areas' sums per unit volume: ``sum_j 2 V_j grad_i W_ij`` (d),
-    ``sum_j 2 V_j |grad_i W_ij|``, the kernel sum ``sum_j V_j W_ij`` and the shifting
+    """The (renormalised) kernel areas' sums per unit volume: ``sum_j V_j (B_i + B_j)
+    grad_i W_ij`` (d), ``sum_j V_j |(B_i + B_j) grad_i W_ij|``, the kernel sum ``sum_j V_j W_ij`` and the shifting
     gradient ``sum_j V_j (1 + R (W_ij / W(dp_i))^4) grad_i W_ij`` (d), ``dp_i = V_i^(1/d)``
-    (fields: volume, smoothing length; settings: kappa, shifting coefficient, the kernel
-    sum below which shifting is off, R)."""
+    (fields: volume, smoothing length, B; settings: kappa, shifting coefficient, the
+    kernel sum below which shifting is off, R)."""
     d = normal.shape[0]
     volume_i = fields[i, VOLUME]
     volume_j = fields[j, VOLUME]
@@ -183,13 +259,17 @@ def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_
     value = settings[0] * kernel.shape(r / hij) / hij ** d
     repulsion_i = _repulsion(settings[3], r, volume_i ** (1.0 / d), hij)
     repulsion_j = _repulsion(settings[3], r, volume_j ** (1.0 / d), hij)
+    magnitude = 0.0
     for a in range(d):
-        out_i[a] = 2.0 * volume_j * grad_w * normal[a]
-        out_j[a] = -2.0 * volume_i * grad_w * normal[a]
+        along = renormalised_normal(fields, i, j, normal, a)
+        magnitude += along * along
+        out_i[a] = volume_j * grad_w * along
+        out_j[a] = -volume_i * grad_w * along
         out_i[d + 2 + a] = repulsion_i * volume_j * grad_w * normal[a]
         out_j[d + 2 + a] = -repulsion_j * volume_i * grad_w * normal[a]
-    out_i[d] = 2.0 * volume_j * grad_w
-    out_j[d] = 2.0 * volume_i * grad_w
+    magnitude = np.sqrt(magnitude)
+    out_i[d] = volume_j * grad_w * magnitude
+    out_j[d] = volume_i * grad_w * magnitude
     out_i[d + 1] = volume_j * value
     out_j[d + 1] = volume_i * value
     # normal points from i to j: j lies in i's cone k, i in j's cone k with -normal.
@@ -243,14 +323,14 @@ def geometry_particle(conserved, fields, settings, params, i, accumulated, q, w,
 @njit(cache=True)
 def quality_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus, q_plus,
                  w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
-    """The scheme's pair area A_ij (fields: volume, the correction lambda (d columns);
-    settings: 1.0 if closed): sums of A_ij, of A_ij (x) (x_j - x_i) and of |A_ij|."""
+    """The scheme's pair area A_ij (fields: volume, the correction lambda (d columns), B
+    (d x d); settings: 1.0 if closed): sums of A_ij, of A_ij (x) (x_j - x_i) and of |A_ij|."""
     d = normal.shape[0]
     volume_i = fields[i, VOLUME]
     volume_j = fields[j, VOLUME]
     magnitude = 0.0
     for a in range(d):
-        vector[a] = 2.0 * volume_i * volume_j * grad_w * normal[a]
+        vector[a] = volume_i * volume_j * grad_w * renormalised_normal(fields, i, j, normal, a)
         if settings[0] > 0.0:
             vector[a] += fields[i, CORRECTION + a] - fields[j, CORRECTION + a]
         magnitude += vector[a] * vector[a]
@@ -275,6 +355,28 @@ def quality_particle(conserved, fields, settings, params, i, accumulated, q, w, 
         for b in range(d):
             reproduction[i, a * d + b] = accumulated[d + a * d + b]
     area[i] = accumulated[d + d * d]
+
+
+@njit(cache=True)
+def moment_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minus, q_plus,
+                w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
+    """``sum_j V_j grad_i W_ij (x) (x_j - x_i)`` (d x d, row-major; fields: volume), whose
+    inverse is the renormalisation B_i of the corrected areas."""
+    d = normal.shape[0]
+    for a in range(d):
+        for b in range(d):
+            # grad_j W_ji (x) (x_i - x_j) = grad_i W_ij (x) (x_j - x_i).
+            value = grad_w * normal[a] * r * normal[b]
+            out_i[a * d + b] = fields[j, VOLUME] * value
+            out_j[a * d + b] = fields[i, VOLUME] * value
+    return 0.0
+
+
+@njit(cache=True)
+def moment_particle(conserved, fields, settings, params, i, accumulated, q, w, velocity,
+                    flux, source, gradient_sum, moments, unused_volumes, unused_extensive):
+    for k in range(moments.shape[1]):
+        moments[i, k] = accumulated[k]
 
 
 @njit(cache=True)

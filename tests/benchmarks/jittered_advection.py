@@ -2,6 +2,8 @@
 
     python tests/benchmarks/jittered_advection.py                      # 32^2 .. 256^2
     python tests/benchmarks/jittered_advection.py --counts 32 64 --geometry kernel
+    python tests/benchmarks/jittered_advection.py --jitter 0 --order 3 --areas corrected \
+        --pair-flux third-order --counts 32 64 128
 
 A density wave ``rho = 1 + 0.2 sin(2 pi (x + y))`` at uniform pressure and velocity
 (1, 1) travels for t = 0.2 (``--t-end``) through the periodic unit square on particles
@@ -31,7 +33,11 @@ def run(count, args, output):
     positions, volumes = perturbed_lattice(count, 2, np.random.default_rng(args.seed),
                                            amplitude=args.jitter, volume_spread=0.0)
     phase = 2 * np.pi * (positions[:, 0] + positions[:, 1])
-    config = {"scheme": {"geometry": args.geometry, "motion": "eulerian"},
+    reconstruction = ({"name": "mls-weno", "order": args.order} if args.order > 0
+                      else {"name": "first-order"})
+    config = {"scheme": {"geometry": args.geometry, "motion": "eulerian",
+                         "areas": args.areas, "pair_flux": args.pair_flux},
+              "reconstruction": reconstruction,
               "integrator": {"name": args.integrator, "t_end": args.t_end, "cfl": args.cfl},
               "domain": {"lower": [0.0, 0.0], "upper": [1.0, 1.0], "periodic": True},
               "output": {"directory": output, "every": 0, "progress": False}}
@@ -58,13 +64,17 @@ def main() -> None:
     parser.add_argument("--counts", type=int, nargs="+", default=[32, 64, 128, 256])
     parser.add_argument("--geometry", default="closed", choices=("closed", "kernel"))
     parser.add_argument("--jitter", type=float, default=0.3)
+    parser.add_argument("--order", type=int, default=0, help="MLS-WENO degree M (0: first order)")
+    parser.add_argument("--areas", default="kernel", choices=("kernel", "corrected"))
+    parser.add_argument("--pair-flux", default="midpoint", choices=("midpoint", "third-order"))
     parser.add_argument("--integrator", default="rk3")
     parser.add_argument("--cfl", type=float, default=0.4)
     parser.add_argument("--t-end", type=float, default=0.2)
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
-    print(f"geometry {args.geometry}, jitter {args.jitter}, {args.integrator}, "
-          f"CFL {args.cfl}, t = {args.t_end}")
+    print(f"geometry {args.geometry}, areas {args.areas}, pair flux {args.pair_flux}, "
+          f"M = {args.order}, jitter {args.jitter}, {args.integrator}, CFL {args.cfl}, "
+          f"t = {args.t_end}")
     print(f"{'count':>6} {'L1(rho)':>10} {'order':>6} {'steps':>6} {'CG/solve':>9} "
           f"{'closure':>9} {'repro max':>9} {'repro mean':>10}")
     previous = None

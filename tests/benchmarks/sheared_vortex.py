@@ -30,8 +30,8 @@ the centre have turned 1.8 revolutions more than those at r = 2. Each resolution
   volumes in the vortex core, which follows the density, out of the measure.
 
 Options: ``--reconstruction first-order`` or ``mls-weno --order M``; ``--integrator``
-``ader`` (the default) or ``rk3``; ``--geometry``, ``--motion`` and ``--volume``,
-the ``[scheme]`` keys of ``vila`` (``form`` is left to its default); ``--cfl`` (default:
+``ader`` (the default) or ``rk3``; ``--geometry``, ``--motion``, ``--volume``,
+``--areas`` and ``--pair-flux``, the ``[scheme]`` keys of ``vila`` (``form`` is left to its default); ``--cfl`` (default:
 the configuration's, 0.4).
 """
 
@@ -73,7 +73,8 @@ def run(count: int, arguments) -> dict:
             "case": {"name": "isentropic-vortex", "dx": LENGTH / count},
             "reconstruction": reconstruction, "integrator": integrator,
             "scheme": {"name": "vila", "geometry": arguments.geometry,
-                       "motion": arguments.motion, "volume": arguments.volume},
+                       "motion": arguments.motion, "volume": arguments.volume,
+                       "areas": arguments.areas, "pair_flux": arguments.pair_flux},
             "output": {"directory": output, "every": 0, "progress": False}})
         initial = simulation.state.volumes @ simulation.state.conserved
         state = simulation.run()
@@ -104,6 +105,8 @@ def main() -> None:
     parser.add_argument("--volume", choices=("evolved", "recomputed"), default="evolved")
     parser.add_argument("--resolutions", type=int, nargs="+", default=[32, 64, 128],
                         help="particles per axis, one run each")
+    parser.add_argument("--areas", choices=("kernel", "corrected"), default="kernel")
+    parser.add_argument("--pair-flux", choices=("midpoint", "third-order"), default="midpoint")
     parser.add_argument("--t-end", type=float, default=10.0)
     parser.add_argument("--cfl", type=float, default=None)
     arguments = parser.parse_args()
@@ -114,7 +117,8 @@ def main() -> None:
                       else f"mls-weno M={arguments.order}")
     print(f"isentropic-vortex, t = {arguments.t_end:g}: {reconstruction}, "
           f"{arguments.integrator}, vila geometry = {arguments.geometry}, "
-          f"motion = {arguments.motion}, volume = {arguments.volume}", flush=True)
+          f"motion = {arguments.motion}, volume = {arguments.volume}, areas = "
+          f"{arguments.areas}, pair flux = {arguments.pair_flux}", flush=True)
     header = (f"{'n':>5} {'particles':>9} {'steps':>6} {'wall s':>8} {'L1(rho)':>10} "
               f"{'O(L1)':>6} {'L2(rho)':>10} {'O(L2)':>6} {'dM/M':>9} {'dE/E':>9} "
               f"{'nn min':>7} {'nn mean':>7} {'nn max':>7}")

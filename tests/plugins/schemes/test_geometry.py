@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from sphfv import Simulation
-from sphfv.core.testing import perturbed_lattice
+from sphfv.core.testing import extensive_totals, perturbed_lattice
 
 
 def config(tmp_path, periodic, dimension, *, geometry="closed", motion="lagrangian",
@@ -109,17 +109,12 @@ def test_recomputed_volumes_conserve_mass_momentum_energy(tmp_path):
                   "vx": 0.4 * np.sin(2 * np.pi * y), "vy": 0.3 * np.cos(2 * np.pi * x)}
     simulation = Simulation.from_particles(
         config(tmp_path, True, 2, volume="recomputed"), positions, volumes, primitives)
-    before = totals(simulation.state)[:-1]
+    before = extensive_totals(simulation.state)[:-1]
     simulation.run()
     state = simulation.state
-    after = totals(state)[:-1]
+    after = extensive_totals(state)[:-1]
     scale = np.maximum(np.abs(before), np.abs(before).max())
     assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
-
-
-def totals(state):
-    extensive = state.volumes[:, None] * state.conserved
-    return np.concatenate([extensive.sum(axis=0), [state.volumes.sum()]])
 
 
 # Each combination of geometry, motion, reconstruction and dimension compiles its own
@@ -142,9 +137,9 @@ def test_closed_geometry_conserves_mass_momentum_energy_and_volume(tmp_path, dim
     simulation = Simulation.from_particles(
         config(tmp_path, True, dimension, motion=motion, reconstruction=reconstruction,
                integrator=integrator), positions, volumes, primitives)
-    before = totals(simulation.state)
+    before = extensive_totals(simulation.state)
     simulation.run()
-    after = totals(simulation.state)
+    after = extensive_totals(simulation.state)
     scale = np.maximum(np.abs(before), np.abs(before).max())
     assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
 
@@ -160,12 +155,12 @@ def test_closed_geometry_conserves_with_free_edges_at_rest(tmp_path):
     simulation = Simulation.from_particles(
         config(tmp_path, False, 2, integrator="euler", steps=3), positions, volumes,
         primitives)
-    before = totals(simulation.state)
+    before = extensive_totals(simulation.state)
     simulation.run()
     edge = simulation.scheme.geometry_quality(simulation.state)["edge"]
     velocity = simulation.primitives()[:, 1:3]
     assert edge.any() and np.abs(velocity[edge]).max() <= 1e-14
-    after = totals(simulation.state)
+    after = extensive_totals(simulation.state)
     scale = np.maximum(np.abs(before), np.abs(before).max())
     assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sphfv import Simulation
-from sphfv.core.testing import perturbed_lattice
+from sphfv.core.testing import extensive_totals, perturbed_lattice
 
 
 def config(tmp_path, form, periodic, dimension, integrator="rk3", steps=8):
@@ -18,11 +18,6 @@ def config(tmp_path, form, periodic, dimension, integrator="rk3", steps=8):
             "domain": {"lower": [0.0] * dimension, "upper": [1.0] * dimension,
                        "periodic": periodic},
             "output": {"directory": str(tmp_path), "progress": False}}
-
-
-def totals(state):
-    extensive = state.volumes[:, None] * state.conserved
-    return np.concatenate([extensive.sum(axis=0), [state.volumes.sum()]])
 
 
 @pytest.mark.parametrize("dimension,integrator", [(1, "rk3"), (2, "rk3"), (2, "euler")])
@@ -37,9 +32,9 @@ def test_conservative_form_conserves_mass_momentum_energy_and_volume(tmp_path, d
         primitives["vy"] = rng.uniform(-0.5, 0.5, n)
     simulation = Simulation.from_particles(config(tmp_path, "conservative", True, dimension,
                                                   integrator), positions, volumes, primitives)
-    before = totals(simulation.state)
+    before = extensive_totals(simulation.state)
     simulation.run()
-    after = totals(simulation.state)
+    after = extensive_totals(simulation.state)
     assert simulation.state.step == 8
     scale = np.maximum(np.abs(before), np.abs(before).max())
     assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
