@@ -30,7 +30,7 @@ the centre have turned 1.8 revolutions more than those at r = 2. Each resolution
   volumes in the vortex core, which follows the density, out of the measure.
 
 Options: ``--reconstruction first-order`` or ``mls-weno --order M``; ``--integrator``
-``ader`` (the default) or ``rk3``; ``--geometry``, ``--motion``, ``--volume``,
+``ader`` (the default) or ``rk3``, and ADER's ``--flux-average``; ``--geometry``, ``--motion``, ``--volume``,
 ``--areas`` and ``--pair-flux``, the ``[scheme]`` keys of ``vila`` (``form`` is left to its default); ``--cfl`` (default:
 the configuration's, 0.4).
 """
@@ -66,6 +66,8 @@ def run(count: int, arguments) -> dict:
     reconstruction = ({"name": "first-order"} if arguments.reconstruction == "first-order"
                       else {"name": "mls-weno", "order": arguments.order})
     integrator = {"name": arguments.integrator, "t_end": arguments.t_end}
+    if arguments.integrator == "ader":
+        integrator["flux_average"] = arguments.flux_average
     if arguments.cfl is not None:
         integrator["cfl"] = arguments.cfl
     with tempfile.TemporaryDirectory() as output:
@@ -105,6 +107,9 @@ def main() -> None:
     parser.add_argument("--volume", choices=("evolved", "recomputed"), default="evolved")
     parser.add_argument("--resolutions", type=int, nargs="+", default=[32, 64, 128],
                         help="particles per axis, one run each")
+    parser.add_argument("--flux-average", choices=("state", "gauss"), default="state",
+                        help="ader: the flux of the time-averaged predictor (the paper's) "
+                             "or the Gauss average of the fluxes in time")
     parser.add_argument("--areas", choices=("kernel", "corrected"), default="kernel")
     parser.add_argument("--pair-flux", choices=("midpoint", "third-order"), default="midpoint")
     parser.add_argument("--t-end", type=float, default=10.0)
@@ -115,8 +120,10 @@ def main() -> None:
 
     reconstruction = (arguments.reconstruction if arguments.reconstruction == "first-order"
                       else f"mls-weno M={arguments.order}")
+    integrator = (f"ader ({arguments.flux_average})" if arguments.integrator == "ader"
+                  else arguments.integrator)
     print(f"isentropic-vortex, t = {arguments.t_end:g}: {reconstruction}, "
-          f"{arguments.integrator}, vila geometry = {arguments.geometry}, "
+          f"{integrator}, vila geometry = {arguments.geometry}, "
           f"motion = {arguments.motion}, volume = {arguments.volume}, areas = "
           f"{arguments.areas}, pair flux = {arguments.pair_flux}", flush=True)
     header = (f"{'n':>5} {'particles':>9} {'steps':>6} {'wall s':>8} {'L1(rho)':>10} "
