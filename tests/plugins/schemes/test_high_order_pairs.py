@@ -96,3 +96,23 @@ def test_third_order_pair_flux_lifts_mls_weno_m3_past_second_order_on_simple_wav
               for pair_flux in ("midpoint", "third-order")}
     assert orders["midpoint"] < 2.3, orders
     assert orders["third-order"] > 3.2, orders
+
+
+def test_corrected_areas_with_walls_conserve_mass_and_energy_in_the_conservative_form(tmp_path):
+    # A wall's mirror image carries its source's B reflected: with B unreflected the
+    # pair areas through the wall are not mirror-symmetric and mass crosses it.
+    count = 12
+    positions, volumes = perturbed_lattice(count, 2, np.random.default_rng(5), amplitude=0.2,
+                                           volume_spread=0.0)
+    x, y = positions[:, 0], positions[:, 1]
+    raw = config(tmp_path, 2, {"form": "conservative", "areas": "corrected",
+                               "pair_flux": "third-order"}, steps=20)
+    raw["domain"] = {"lower": [0.0, 0.0], "upper": [1.0, 1.0], "boundary": "wall"}
+    simulation = Simulation.from_particles(
+        raw, positions, volumes, {"rho": 1.0 + 0.2 * x * y, "p": 1.0 + 0.3 * x + 0.2 * y ** 2,
+                                  "vx": 0.1 * y, "vy": -0.1 * x})
+    before = extensive_totals(simulation.state)
+    simulation.run()
+    after = extensive_totals(simulation.state)
+    assert abs(after[0] - before[0]) <= 1e-13 * before[0]
+    assert abs(after[3] - before[3]) <= 1e-13 * before[3]
