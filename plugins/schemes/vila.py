@@ -151,6 +151,12 @@ class Vila(ReconstructingScheme):
                 Columns(volume=1, smoothing_length=1, renormalisation=dimension ** 2),
                 2 * dimension + 2 + axes.shape[0],
                 equation=equation_ns, kernel=kernel_ns, CONES=axes.shape[0], CONE_AXES=axes)
+        degree = reconstruction.degree
+        if parameters.pair_flux == "third-order" and (degree is None or degree < 2):
+            raise ConfigError(f"[scheme] pair_flux = 'third-order' needs a reconstruction of "
+                              f"degree 2 or more (mls-weno with order 2 or 3): "
+                              f"'{reconstruction.name}' has degree {degree}, so its pair "
+                              f"fluxes are no better than second order")
         if self.closed and boundary.mirrors:
             raise ConfigError("[scheme] geometry = 'closed' does not work with walls yet "
                               "(its corrections of mirror images are not mirrored): use "

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from sphfv import Simulation
+from sphfv.core.errors import ConfigError
 from sphfv.core.norms import observed_orders
 from sphfv.core.testing import extensive_totals, perturbed_lattice
 
@@ -116,3 +117,15 @@ def test_corrected_areas_with_walls_conserve_mass_and_energy_in_the_conservative
     after = extensive_totals(simulation.state)
     assert abs(after[0] - before[0]) <= 1e-13 * before[0]
     assert abs(after[3] - before[3]) <= 1e-13 * before[3]
+
+
+@pytest.mark.parametrize("reconstruction", [{"name": "first-order"},
+                                            {"name": "mls-weno", "order": 1}])
+def test_third_order_pair_flux_is_refused_below_degree_two_with_one_line(tmp_path,
+                                                                         reconstruction):
+    positions, volumes = perturbed_lattice(8, 1, np.random.default_rng(0))
+    with pytest.raises(ConfigError, match="needs a reconstruction of degree 2") as error:
+        Simulation.from_particles(config(tmp_path, 1, {"pair_flux": "third-order"},
+                                         reconstruction=reconstruction),
+                                  positions, volumes, {"rho": 1.0, "p": 1.0, "vx": 0.0})
+    assert "\n" not in str(error.value)
