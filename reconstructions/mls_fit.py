@@ -2,7 +2,8 @@
 ``sphfv.core.specialise`` with the constants ``DIM`` and ``ORDER`` bound.
 
 For each local particle i and each of its stencils (the central one, |r_ij| <= h, then
-the one-sided sectors within 2h: 8 sectors of 45 degrees in 2D, left and right in 1D)
+the one-sided sectors within 2h: left and right in 1D, 8 sectors of 45 degrees in 2D,
+the 8 octants in 3D)
 the rescaled Taylor coefficients of ``u(x) = u_i + sum_m w_m phi_m((x - x_i)/h)`` are
 fitted to the neighbours' values by least squares (Householder QR of the scaled basis,
 so the fit is as well conditioned as the basis itself), and combined with the nonlinear
@@ -33,7 +34,9 @@ def coefficient_count():
     """Unknowns of one fit: monomials of degree 1..ORDER in DIM variables."""
     if DIM == 1:
         return ORDER
-    return (ORDER + 1) * (ORDER + 2) // 2 - 1
+    if DIM == 2:
+        return (ORDER + 1) * (ORDER + 2) // 2 - 1
+    return (ORDER + 1) * (ORDER + 2) * (ORDER + 3) // 6 - 1
 
 
 @njit(cache=True)
@@ -50,27 +53,28 @@ def power(x, n):
 
 
 @njit(cache=True, inline="always")
-def basis(x, y, row, out):
-    """Monomials x^a y^b, a + b = 1..ORDER, ordered by degree then by b, into column
-    ``row`` of ``out (ncoef, rows)``."""
+def basis(x, y, z, row, out):
+    """Monomials x^a y^b z^c, a + b + c = 1..ORDER, ordered by degree, then by c, then
+    by b (so the 2D order is the 3D one without z), into column ``row`` of
+    ``out (ncoef, rows)``."""
     k = 0
     for degree in range(1, ORDER + 1):
-        if DIM == 1:
-            out[k, row] = power(x, degree)
-            k += 1
-        else:
-            for b in range(degree + 1):
-                out[k, row] = power(x, degree - b) * power(y, b)
+        for c in range(degree + 1 if DIM > 2 else 1):
+            for b in range(degree - c + 1 if DIM > 1 else 1):
+                out[k, row] = power(x, degree - b - c) * power(y, b) * power(z, c)
                 k += 1
 
 
 @njit(cache=True, inline="always")
-def sector(x, y):
-    """The one-sided stencil (1, 2, ...) of a neighbour at scaled offset (x, y): left or
-    right in 1D; in 2D the 45-degree sector [(s-1) pi/4, s pi/4) of its angle, found by
-    comparisons (atan2 for each of ~200 neighbours cost a third of the fit)."""
+def sector(x, y, z):
+    """The one-sided stencil (1, 2, ...) of a neighbour at scaled offset (x, y, z): left
+    or right in 1D; in 2D the 45-degree sector [(s-1) pi/4, s pi/4) of its angle, found
+    by comparisons (atan2 for each of ~200 neighbours cost a third of the fit); in 3D
+    its octant, 1 + [x < 0] + 2 [y < 0] + 4 [z < 0]."""
     if DIM == 1:
         return 1 if x < 0.0 else 2
+    if DIM == 3:
+        return 1 + (1 if x < 0.0 else 0) + (2 if y < 0.0 else 0) + (4 if z < 0.0 else 0)
     if y >= 0.0:
         if x > 0.0:
             return 1 if y < x else 2
@@ -233,7 +237,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
     capacity = neighbours.shape[1]
     chunks = min(n_local, 64)
     for c in prange(chunks):
-        offsets = np.empty((capacity, 2))
+        offsets = np.empty((capacity, 3))
         distance = np.empty(capacity)
         sectors = np.empty(capacity, np.int64)
         members = np.empty(capacity, np.int64)
@@ -255,10 +259,12 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 j = neighbours[i, k]
                 x = (positions[j, 0] - positions[i, 0]) / h
                 y = (positions[j, 1] - positions[i, 1]) / h if DIM > 1 else 0.0
+                z = (positions[j, 2] - positions[i, 2]) / h if DIM > 2 else 0.0
                 offsets[k, 0] = x
                 offsets[k, 1] = y
-                distance[k] = math.sqrt(x * x + y * y)
-                sectors[k] = sector(x, y)
+                offsets[k, 2] = z
+                distance[k] = math.sqrt(x * x + y * y + z * z)
+                sectors[k] = sector(x, y, z)
             # Bucket the neighbours by one-sided stencil (a counting sort), so that each
             # fit reads only its own rows: stencil s holds members[first[s]:first[s+1]].
             for s in range(nstencil + 1):
@@ -282,7 +288,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 if s == 0:
                     for k in range(count):
                         if distance[k] <= 1.0:
-                            basis(offsets[k, 0], offsets[k, 1], rows, matrix)
+                            basis(offsets[k, 0], offsets[k, 1], offsets[k, 2], rows, matrix)
                             j = neighbours[i, k]
                             for v in range(nv):
                                 rhs[v, rows] = values[j, v] - values[i, v]
@@ -290,7 +296,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 else:
                     for t in range(first[s], first[s + 1]):
                         k = members[t]
-                        basis(offsets[k, 0], offsets[k, 1], rows, matrix)
+                        basis(offsets[k, 0], offsets[k, 1], offsets[k, 2], rows, matrix)
                         j = neighbours[i, k]
                         for v in range(nv):
                             rhs[v, rows] = values[j, v] - values[i, v]

@@ -77,19 +77,17 @@ def mirror_midpoint_rows(rows, layout: Columns, signs, equation, exponents, prim
 
 
 @njit(cache=True, inline="always")
-def _evaluate(fields, own, coefficients, i, x, y, out):
-    """out[v] = u_i,v + sum_m w_m,v phi_m(x, y) from particle i's row of fields."""
+def _evaluate(fields, own, coefficients, i, x, y, z, out):
+    """out[v] = u_i,v + sum_m w_m,v phi_m(x, y, z) from particle i's row of fields, the
+    monomials in the order of ``mls_fit.basis``."""
     for v in range(out.shape[0]):
         value = fields[i, own + v]
         k = 0
         for degree in range(1, ORDER + 1):
-            if DIM == 1:
-                value += fields[i, coefficients + k + NCOEF * v] * power(x, degree)
-                k += 1
-            else:
-                for b in range(degree + 1):
+            for c in range(degree + 1 if DIM > 2 else 1):
+                for b in range(degree - c + 1 if DIM > 1 else 1):
                     value += (fields[i, coefficients + k + NCOEF * v]
-                              * power(x, degree - b) * power(y, b))
+                              * power(x, degree - b - c) * power(y, b) * power(z, c))
                     k += 1
         out[v] = value
 
@@ -128,11 +126,12 @@ def mls_midpoint_state(fields, column, i, normal, distance, params, q_out, w_out
     coefficients = column + COEFFICIENTS
     x = distance * normal[0] / h
     y = distance * normal[1] / h if DIM > 1 else 0.0
+    z = distance * normal[2] / h if DIM > 2 else 0.0
     if PRIMITIVE:
-        _evaluate(fields, own_w, coefficients, i, x, y, w_out)
+        _evaluate(fields, own_w, coefficients, i, x, y, z, w_out)
         equation.prim2cons(w_out, params, q_out)
     else:
-        _evaluate(fields, own_q, coefficients, i, x, y, q_out)
+        _evaluate(fields, own_q, coefficients, i, x, y, z, q_out)
         equation.cons2prim(q_out, params, w_out)
     keep_within_bounds(fields, i, bounds, POSITIVE, own_q, own_w, q_out, w_out)
 
@@ -142,9 +141,7 @@ class MLSWENO(Reconstruction):
 
     name = "mls-weno"
     midpoint_state = staticmethod(mls_midpoint_state)
-    # The stencils (the eight 45-degree sectors) and the Taylor basis are written for
-    # x and y only.
-    dimensions = (1, 2)
+    dimensions = (1, 2, 3)
 
     class Parameters(PluginParameters):
         order: int = Field(2, ge=1, le=3, description="polynomial degree M")
@@ -152,7 +149,10 @@ class MLSWENO(Reconstruction):
         # (2 floor(sigma_mls) > M + 1) and every fit is dropped: a first-order run that
         # says it is not; above 8 a 2D stencil holds over 800 particles (the default's
         # 193 costs most of a step already).
-        sigma_mls: float = Field(4.0, ge=2.0, le=8.0, description="h_mls = sigma_mls V^(1/d)")
+        sigma_mls: float | None = Field(
+            None, ge=2.0, le=8.0,
+            description="h_mls = sigma_mls V^(1/d); default 4 in 1D and 2D (the paper), "
+                        "2.5 in 3D")
         # The weights omega_s = lambda_s / (epsilon + beta_s)^r of eq. (20): within these
         # ranges lambda / epsilon^r stays below 1e250 and above the smallest float, so
         # neither overflows nor all weights vanish (coefficients silently zero).
@@ -194,8 +194,7 @@ class MLSWENO(Reconstruction):
         return chosen == "primitive"
 
     def coefficient_count(self, dimension: int) -> int:
-        order = self.parameters.order
-        return order if dimension == 1 else (order + 1) * (order + 2) // 2 - 1
+        return len(self.exponents(dimension))
 
     def _reconstructed(self, equation) -> int:
         return equation.nprim if self.primitive(equation) else equation.nvar
@@ -209,11 +208,13 @@ class MLSWENO(Reconstruction):
                                * self._reconstructed(equation))
 
     def exponents(self, dimension: int) -> np.ndarray:
-        """The powers ``(NCOEF, d)`` of the monomials in the order of the coefficients:
-        by degree, then (in 2D) ``x^(degree - b) y^b`` by b."""
-        powers = [((degree,) if dimension == 1 else (degree - b, b))
+        """The powers ``(NCOEF, d)`` of the monomials in the order of the coefficients
+        (``mls_fit.basis``): by degree, then ``x^(degree - b - c) y^b z^c`` by c, then
+        by b."""
+        powers = [(degree - b - c, b, c)[:dimension]
                   for degree in range(1, self.parameters.order + 1)
-                  for b in range(1 if dimension == 1 else degree + 1)]
+                  for c in range(degree + 1 if dimension > 2 else 1)
+                  for b in range(degree - c + 1 if dimension > 1 else 1)]
         return np.array(powers, np.int64).reshape(-1, dimension)
 
     def mirror(self, rows, signs, equation):
@@ -221,9 +222,20 @@ class MLSWENO(Reconstruction):
                                     self.exponents(equation.dimension),
                                     self.primitive(equation))
 
+    def sigma(self, dimension: int) -> float:
+        """sigma_mls: the configured one, else 4 (the paper's) in 1D and 2D and 2.5 in 3D,
+        where each octant within 2 h_mls then holds about (4/3) pi 2.5^3 = 65 particles
+        for the 9 (M = 2) or 19 (M = 3) unknowns: at least the 2D default's ratio of
+        particles to unknowns (25 for 5 or 9), for under a sixth of the 3D neighbours
+        that 4 would bring (docs/theory.md)."""
+        chosen = self.parameters.sigma_mls
+        if chosen is not None:
+            return chosen
+        return 2.5 if dimension == 3 else 4.0
+
     def scale(self, volumes: np.ndarray, dimension: int) -> np.ndarray:
         """h_mls = sigma_mls V^(1/d), (M,)."""
-        return self.parameters.sigma_mls * particle_spacing(volumes, dimension)
+        return self.sigma(dimension) * particle_spacing(volumes, dimension)
 
     def stencil_radius(self, volumes, dimension):
         return 2.0 * float(self.scale(volumes, dimension).max())
@@ -241,7 +253,8 @@ class MLSWENO(Reconstruction):
         return self._fits[dimension]
 
     def linear_weights(self, dimension: int) -> np.ndarray:
-        """lambda_s of the central stencil, then of the one-sided ones."""
+        """lambda_s of the central stencil, then of the one-sided ones (two in 1D, the
+        eight sectors in 2D, the eight octants in 3D)."""
         p = self.parameters
         return np.array([p.lambda_central] + [p.lambda_sector] * (2 if dimension == 1 else 8))
 

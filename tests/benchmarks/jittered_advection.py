@@ -4,9 +4,11 @@
     python tests/benchmarks/jittered_advection.py --counts 32 64 --geometry kernel
     python tests/benchmarks/jittered_advection.py --jitter 0 --order 3 --areas corrected \
         --pair-flux third-order --counts 32 64 128
+    python tests/benchmarks/jittered_advection.py --dimension 3 --geometry kernel --order 2 \
+        --integrator ader --jitter 0.1 --t-end 0.05 --counts 12 24 48
 
 A density wave ``rho = 1 + 0.2 sin(2 pi (x + y))`` at uniform pressure and velocity
-(1, 1) travels for t = 0.2 (``--t-end``) through the periodic unit square on particles
+(1, 1) (in 3D, ``--dimension 3``: ``sin(2 pi (x + y + z))``, velocity (1, 1, 1)) travels for t = 0.2 (``--t-end``) through the periodic unit square on particles
 fixed in space (``motion = "eulerian"``) on a Cartesian lattice whose points are moved
 by up to ``--jitter`` spacings (uniformly, independently per axis; volumes 1/N). The
 exact solution is the initial wave translated. Prints, per resolution, the volume-weighted L1 error of
@@ -30,29 +32,29 @@ def run(count, args, output):
     from sphfv import Simulation
     from sphfv.core.testing import perturbed_lattice
 
-    positions, volumes = perturbed_lattice(count, 2, np.random.default_rng(args.seed),
+    d = args.dimension
+    positions, volumes = perturbed_lattice(count, d, np.random.default_rng(args.seed),
                                            amplitude=args.jitter, volume_spread=0.0)
-    phase = 2 * np.pi * (positions[:, 0] + positions[:, 1])
+    phase = 2 * np.pi * positions.sum(axis=1)
     reconstruction = ({"name": "mls-weno", "order": args.order} if args.order > 0
                       else {"name": "first-order"})
     config = {"scheme": {"geometry": args.geometry, "motion": "eulerian",
                          "areas": args.areas, "pair_flux": args.pair_flux},
               "reconstruction": reconstruction,
               "integrator": {"name": args.integrator, "t_end": args.t_end, "cfl": args.cfl},
-              "domain": {"lower": [0.0, 0.0], "upper": [1.0, 1.0], "periodic": True},
+              "domain": {"lower": [0.0] * d, "upper": [1.0] * d, "periodic": True},
               "output": {"directory": output, "every": 0, "progress": False}}
     simulation = Simulation.from_particles(config, positions, volumes,
                                            {"rho": 1.0 + 0.2 * np.sin(phase), "p": 1.0,
-                                            "vx": 1.0, "vy": 1.0})
+                                            **dict.fromkeys(["vx", "vy", "vz"][:d], 1.0)})
     quality = simulation.scheme.geometry_quality(simulation.state)
     closure = float(np.max(np.linalg.norm(quality["closure"], axis=1) / quality["area"]))
-    identity = 2.0 * simulation.state.volumes[:, None, None] * np.eye(2)
+    identity = 2.0 * simulation.state.volumes[:, None, None] * np.eye(d)
     reproduction = (np.linalg.norm(quality["reproduction"] - identity, axis=(1, 2))
                     / (2.0 * simulation.state.volumes))
     state = simulation.run()
     rho = simulation.primitives()[:, 0]
-    exact = 1.0 + 0.2 * np.sin(2 * np.pi * (state.positions[:, 0] + state.positions[:, 1]
-                                            - 2.0 * state.time))
+    exact = 1.0 + 0.2 * np.sin(2 * np.pi * (state.positions.sum(axis=1) - d * state.time))
     error = float(np.sum(state.volumes * np.abs(rho - exact)) / state.volumes.sum())
     solver = simulation.scheme.closure
     iterations = solver.iterations / max(solver.solves, 1) if solver else 0.0
@@ -62,6 +64,7 @@ def run(count, args, output):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--counts", type=int, nargs="+", default=[32, 64, 128, 256])
+    parser.add_argument("--dimension", type=int, default=2, choices=(2, 3))
     parser.add_argument("--geometry", default="closed", choices=("closed", "kernel"))
     parser.add_argument("--jitter", type=float, default=0.3)
     parser.add_argument("--order", type=int, default=0, help="MLS-WENO degree M (0: first order)")
@@ -72,7 +75,7 @@ def main() -> None:
     parser.add_argument("--t-end", type=float, default=0.2)
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
-    print(f"geometry {args.geometry}, areas {args.areas}, pair flux {args.pair_flux}, "
+    print(f"{args.dimension}D, geometry {args.geometry}, areas {args.areas}, pair flux {args.pair_flux}, "
           f"M = {args.order}, jitter {args.jitter}, {args.integrator}, CFL {args.cfl}, "
           f"t = {args.t_end}")
     print(f"{'count':>6} {'L1(rho)':>10} {'order':>6} {'steps':>6} {'CG/solve':>9} "

@@ -52,16 +52,22 @@ def test_a_plugin_without_a_name_or_with_bad_dimensions_is_refused():
 
 
 def test_a_reconstruction_is_refused_in_a_dimension_it_does_not_handle(tmp_path):
-    """MLS-WENO's stencils and basis are 1D and 2D: a 3D run is refused before anything
-    is compiled, where it used to run with the z direction ignored."""
+    """A reconstruction that declares 1D and 2D (here MLS-WENO restricted, as a plugin
+    written for x and y would be) is refused in 3D before anything is compiled, not run
+    with the z direction ignored."""
+    from sphfv.reconstructions.mls_weno import MLSWENO
+
+    planar = type("Planar", (MLSWENO,), {"name": "planar-mls", "dimensions": (1, 2)})
     positions = np.random.default_rng(0).uniform(0.0, 1.0, (64, 3))
-    config = {"reconstruction": {"name": "mls-weno"}, "integrator": {"name": "rk3", "t_end": 0.1},
+    config = {"reconstruction": {"name": "planar-mls"},
+              "integrator": {"name": "rk3", "t_end": 0.1},
               "domain": {"lower": [0.0] * 3, "upper": [1.0] * 3, "periodic": True},
               "output": {"directory": str(tmp_path), "progress": False}}
-    with pytest.raises(ConfigError, match=r"^\[reconstruction\] mls-weno works in 1D, 2D "
+    with pytest.raises(ConfigError, match=r"^\[reconstruction\] planar-mls works in 1D, 2D "
                                           r"only, not in 3D$"):
         Simulation.from_particles(config, positions, np.full(64, 1 / 64),
-                                  {"rho": 1.0, "p": 1.0, "vx": 0.0, "vy": 0.0, "vz": 0.0})
+                                  {"rho": 1.0, "p": 1.0, "vx": 0.0, "vy": 0.0, "vz": 0.0},
+                                  registry=registry_with("register_reconstructions", planar))
 
 
 def test_an_equation_parameter_declared_once_reaches_the_compiled_params():

@@ -1,5 +1,5 @@
 """MLS-WENO reconstruction: exact for polynomials of degree <= M from every stencil,
-order close to M + 1 on smooth data, no visible overshoot at a step."""
+order close to M + 1 on smooth data (1D, 2D, 3D), no visible overshoot at a step."""
 
 import itertools
 
@@ -15,23 +15,14 @@ def lattice(count, dimension, rng, amplitude=0.3):
     return perturbed_lattice(count, dimension, rng, amplitude, volume_spread=0.0)
 
 
-def exponents(order, dimension):
-    """(a, b) of the basis monomials, in the order of the fit."""
-    if dimension == 1:
-        return [(degree, 0) for degree in range(1, order + 1)]
-    return [(degree - b, b) for degree in range(1, order + 1) for b in range(degree + 1)]
-
-
-def evaluate(coefficients, value, scale, offsets, order, dimension):
-    """u_i + sum_m w_m phi_m(offset / h) for one particle: offsets (K, d) -> (K, nv)."""
-    ncoef = len(exponents(order, dimension))
+def evaluate(coefficients, value, scale, offsets, exponents):
+    """u_i + sum_m w_m phi_m(offset / h) for one particle, the monomials' powers
+    ``exponents (ncoef, d)`` in the order of the coefficients: offsets (K, d) -> (K, nv)."""
     xi = offsets / scale
-    x = xi[:, 0]
-    y = xi[:, 1] if dimension > 1 else np.zeros_like(x)
     result = np.tile(value, (len(offsets), 1))
     for v in range(len(value)):
-        for m, (a, b) in enumerate(exponents(order, dimension)):
-            result[:, v] += coefficients[m + ncoef * v] * x ** a * y ** b
+        for m, powers in enumerate(exponents):
+            result[:, v] += coefficients[m + len(exponents) * v] * np.prod(xi ** powers, axis=1)
     return result
 
 
@@ -49,63 +40,90 @@ def interior(positions, scale):
     return np.nonzero(np.all(np.abs(positions - 0.5) < margin, axis=1))[0]
 
 
-@pytest.mark.parametrize("dimension,order", [(d, m) for d in (1, 2) for m in (1, 2, 3)])
+def probed_first(positions, volumes, reconstruction, most):
+    """The particle set reordered so that up to ``most`` interior particles (evenly
+    spaced through the interior) come first: the fits are made for those alone (n_local),
+    which keeps a 3D test cheap. Returns positions, volumes, the count of probed ones."""
+    scale = reconstruction.scale(volumes, positions.shape[1])
+    inside = interior(positions, scale)
+    chosen = inside[np.linspace(0, inside.size - 1, min(most, inside.size)).astype(int)]
+    order = np.concatenate([chosen, np.setdiff1d(np.arange(len(positions)), chosen)])
+    return positions[order], volumes[order], chosen.size
+
+
+# 3D lattices need 4.1 sigma_mls = 10 spacings of margin at the default sigma_mls = 2.5.
+EXACTNESS_COUNT = {1: 200, 2: 34, 3: 24}
+
+
+@pytest.mark.parametrize("dimension,order", [(d, m) for d in (1, 2, 3) for m in (1, 2, 3)])
 def test_polynomials_of_degree_m_are_exact_from_every_stencil(dimension, order):
     rng = np.random.default_rng(10 * dimension + order)
-    positions, volumes = lattice(200 if dimension == 1 else 34, dimension, rng)
+    positions, volumes = lattice(EXACTNESS_COUNT[dimension], dimension, rng)
     reconstruction = MLSWENO(MLSWENO.Parameters(order=order))
+    positions, volumes, probed = probed_first(positions, volumes, reconstruction, 60)
+    assert probed > 20
     exact = random_polynomial(order, dimension, rng)
     values = exact(positions)
     scale = reconstruction.scale(volumes, dimension)
-    inside = interior(positions, scale)
-    assert inside.size > 20
     stencils = 3 if dimension == 1 else 9
     probes = rng.uniform(-1.5, 1.5, (16, dimension))
+    powers = reconstruction.exponents(dimension)
     worst = 0.0
     for s in range(stencils):
         weights = np.zeros(stencils)
         weights[s] = 1.0
-        coefficients = reconstruction.coefficients(positions, volumes, values, len(positions),
-                                                   weights)
-        for i in inside:
+        coefficients = reconstruction.coefficients(positions, volumes, values, probed, weights)
+        for i in range(probed):
             offsets = probes * scale[i]
-            got = evaluate(coefficients[i], values[i], scale[i], offsets, order, dimension)
+            got = evaluate(coefficients[i], values[i], scale[i], offsets, powers)
             expected = exact(positions[i] + offsets)
             worst = max(worst, np.max(np.abs(got - expected)) / np.max(np.abs(expected)))
     assert worst <= 1e-10
 
 
-def midpoint_error(count, dimension, order, seed=5):
+def smooth_field(points):
+    """sin(2 pi x) cos(2 pi y) cos(2 pi z), in as many of x, y, z as points have: (K, 1)."""
+    value = np.sin(2 * np.pi * points[:, 0])
+    for a in range(1, points.shape[1]):
+        value = value * np.cos(2 * np.pi * points[:, a])
+    return value[:, None]
+
+
+def midpoint_error(count, dimension, order, seed=5, most=None):
     """Largest error of the WENO reconstruction of a smooth field at the midpoints of the
-    interior particles' pairs (|r_ij| < 2h, sigma = 2)."""
+    pairs (|r_ij| < 4 dx) of the interior particles (or of ``most`` of them)."""
     rng = np.random.default_rng(seed)
     positions, volumes = lattice(count, dimension, rng, amplitude=0.2)
-    field = lambda p: np.column_stack([np.sin(2 * np.pi * p[:, 0]) * (  # noqa: E731
-        np.cos(2 * np.pi * p[:, 1]) if dimension > 1 else 1.0)])
     reconstruction = MLSWENO(MLSWENO.Parameters(order=order))
-    values = field(positions)
-    coefficients = reconstruction.coefficients(positions, volumes, values, len(positions))
+    positions, volumes, probed = probed_first(positions, volumes, reconstruction,
+                                              most or len(positions))
+    values = smooth_field(positions)
+    coefficients = reconstruction.coefficients(positions, volumes, values, probed)
     scale = reconstruction.scale(volumes, dimension)
+    powers = reconstruction.exponents(dimension)
     spacing = volumes ** (1.0 / dimension)
     worst = 0.0
-    for i in interior(positions, scale):
+    for i in range(probed):
         d = positions - positions[i]
         r = np.sqrt((d * d).sum(axis=1))
         near = np.nonzero((r > 0) & (r < 4.0 * spacing[i]))[0]
         offsets = 0.5 * d[near]
-        got = evaluate(coefficients[i], values[i], scale[i], offsets, order, dimension)
-        worst = max(worst, float(np.max(np.abs(got - field(positions[i] + offsets)))))
+        got = evaluate(coefficients[i], values[i], scale[i], offsets, powers)
+        worst = max(worst, float(np.max(np.abs(got - smooth_field(positions[i] + offsets)))))
     return worst
 
 
-# Measured orders (max error at pair midpoints, sin * cos data, sigma_mls = 4):
+# Measured orders (max error at pair midpoints, sin * cos (* cos) data, default sigma_mls):
 # 1D 100->200->400: M=1 2.08, 1.91; M=2 2.89, 2.98; M=3 3.68, 4.03;
-# 2D 40^2 -> 80^2:  M=1 1.79;      M=2 2.92;       M=3 3.87.
+# 2D 40^2 -> 80^2:  M=1 1.79;      M=2 2.92;       M=3 3.87;
+# 3D 30^3 -> 60^3 (300 interior particles): see docs/theory.md.
 @pytest.mark.parametrize("dimension,order,counts,lowest", [
     (1, 1, (100, 200, 400), 1.7), (1, 2, (100, 200, 400), 2.6), (1, 3, (100, 200, 400), 3.5),
-    (2, 1, (40, 80), 1.6), (2, 2, (40, 80), 2.5), (2, 3, (40, 80), 3.3)])
+    (2, 1, (40, 80), 1.6), (2, 2, (40, 80), 2.5), (2, 3, (40, 80), 3.3),
+    (3, 1, (30, 60), 1.6), (3, 2, (30, 60), 2.5), (3, 3, (30, 60), 3.3)])
 def test_smooth_data_converge_at_order_m_plus_one(dimension, order, counts, lowest):
-    errors = [midpoint_error(count, dimension, order) for count in counts]
+    most = 300 if dimension == 3 else None
+    errors = [midpoint_error(count, dimension, order, most=most) for count in counts]
     orders = [np.log2(errors[k] / errors[k + 1]) for k in range(len(errors) - 1)]
     assert min(orders) >= lowest, (errors, orders)
 
@@ -124,7 +142,8 @@ def test_weno_does_not_overshoot_a_step_where_the_central_fit_does():
         worst = 0.0
         for i in interior(positions, scale):
             offsets = np.array([[-0.5 * spacing[i]], [0.5 * spacing[i]]])
-            got = evaluate(coefficients[i], values[i], scale[i], offsets, 2, 1)[:, 0]
+            got = evaluate(coefficients[i], values[i], scale[i], offsets,
+                           reconstruction.exponents(1))[:, 0]
             worst = max(worst, got.max() - 1.0, -got.min())
         return worst
 

@@ -17,8 +17,8 @@ from sphfv.timesteppers.ader import GaussLegendre
 # p uniform the Euler equations are linear advection of every conserved variable
 # (rho v = rho ADVECTION, E = PRESSURE / (gamma - 1) + rho |ADVECTION|^2 / 2), so the
 # exact solution is u0(x + (b - a) t) in the element's frame for each of them.
-ADVECTION = np.array([0.7, -0.4])
-FRAME = np.array([-0.3, 0.5])
+ADVECTION = np.array([0.7, -0.4, 0.2])
+FRAME = np.array([-0.3, 0.5, -0.1])
 PRESSURE = 0.8
 
 
@@ -26,12 +26,12 @@ def euler_run(tmp_path, dimension, order, flux_average):
     """An Euler run with MLS-WENO of degree ``order`` and ADER: the specialisation of
     the predictor is the one the runs below compile (state) or its own (gauss)."""
     rng = np.random.default_rng(3)
-    positions, volumes = perturbed_lattice(12 if dimension == 2 else 40, dimension, rng)
+    positions, volumes = perturbed_lattice({1: 40, 2: 12, 3: 6}[dimension], dimension, rng)
     config = {"reconstruction": {"name": "mls-weno", "order": order},
               "integrator": {"name": "ader", "t_end": 1.0, "flux_average": flux_average},
               "output": {"directory": str(tmp_path), "progress": False}}
-    velocity = {"vx": ADVECTION[0], "vy": ADVECTION[1]}
-    primitives = {"rho": 1.0, "p": PRESSURE, **{k: velocity[k] for k in ["vx", "vy"][:dimension]}}
+    velocity = dict(zip(["vx", "vy", "vz"][:dimension], ADVECTION))
+    primitives = {"rho": 1.0, "p": PRESSURE, **velocity}
     return Simulation.from_particles(config, positions, volumes, primitives)
 
 
@@ -39,7 +39,8 @@ def euler_run(tmp_path, dimension, order, flux_average):
 # shared with the runs below) or allowed (M = 3); a lower degree is the same code with
 # fewer nodes.
 @pytest.mark.parametrize("dimension,order,flux_average", [
-    (1, 2, "state"), (1, 3, "gauss"), (2, 2, "state"), (2, 3, "gauss")])
+    (1, 2, "state"), (1, 3, "gauss"), (2, 2, "state"), (2, 3, "gauss"), (3, 2, "state"),
+    (3, 3, "gauss")])
 def test_predictor_reproduces_the_exact_space_time_solution_of_advected_polynomials(
         tmp_path, dimension, order, flux_average):
     """u0 of degree <= M, advected with speed a on an element moving with b: the
@@ -150,13 +151,18 @@ def config(tmp_path, form, periodic, dimension):
             "output": {"directory": str(tmp_path), "progress": False}}
 
 
-def test_ader_conservative_form_conserves_mass_momentum_energy_and_volume(tmp_path):
+# A 3D periodic box needs twice the MLS stencil radius, 2 x 2 sigma_mls = 10 spacings.
+LATTICE = {2: 16, 3: 12}
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_ader_conservative_form_conserves_mass_momentum_energy_and_volume(tmp_path, dimension):
     rng = np.random.default_rng(7)
-    positions, volumes = perturbed_lattice(16, 2, rng)
+    positions, volumes = perturbed_lattice(LATTICE[dimension], dimension, rng)
     n = positions.shape[0]
     primitives = {"rho": rng.uniform(0.5, 2.0, n), "p": rng.uniform(0.5, 2.0, n),
-                  "vx": rng.uniform(-0.5, 0.5, n), "vy": rng.uniform(-0.5, 0.5, n)}
-    simulation = Simulation.from_particles(config(tmp_path, "conservative", True, 2),
+                  **{name: rng.uniform(-0.5, 0.5, n) for name in ["vx", "vy", "vz"][:dimension]}}
+    simulation = Simulation.from_particles(config(tmp_path, "conservative", True, dimension),
                                            positions, volumes, primitives)
     extensive = lambda s: np.concatenate([(s.volumes[:, None] * s.conserved).sum(axis=0),
                                           [s.volumes.sum()]])
@@ -168,13 +174,14 @@ def test_ader_conservative_form_conserves_mass_momentum_energy_and_volume(tmp_pa
     assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
 
 
-@pytest.mark.parametrize("periodic", [True, False])
-def test_ader_consistent_form_keeps_a_uniform_moving_state_uniform(tmp_path, periodic):
+@pytest.mark.parametrize("dimension,periodic", [(2, True), (2, False), (3, True), (3, False)])
+def test_ader_consistent_form_keeps_a_uniform_moving_state_uniform(tmp_path, dimension, periodic):
     rng = np.random.default_rng(11)
-    positions, volumes = perturbed_lattice(16, 2, rng)
-    simulation = Simulation.from_particles(config(tmp_path, "consistent", periodic, 2),
+    positions, volumes = perturbed_lattice(LATTICE[dimension], dimension, rng)
+    velocity = dict(zip(["vx", "vy", "vz"], ADVECTION[:dimension]))
+    simulation = Simulation.from_particles(config(tmp_path, "consistent", periodic, dimension),
                                            positions, volumes,
-                                           {"rho": 1.3, "p": 0.8, "vx": 0.7, "vy": -0.4})
+                                           {"rho": 1.3, "p": 0.8, **velocity})
     start = simulation.state.copy()
     simulation.run()
     state = simulation.state
@@ -182,7 +189,7 @@ def test_ader_consistent_form_keeps_a_uniform_moving_state_uniform(tmp_path, per
     assert np.max(np.abs(state.conserved - start.conserved)) <= 1e-12 * np.abs(start.conserved).max()
     assert np.max(np.abs(state.volumes[order] / start.volumes - 1.0)) <= 1e-12
     if not periodic:
-        shift = np.array([0.7, -0.4]) * state.time
+        shift = ADVECTION[:dimension] * state.time
         assert np.max(np.abs(state.positions[order] - start.positions - shift)) <= 1e-12
 
 

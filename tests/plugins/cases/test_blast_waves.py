@@ -1,5 +1,6 @@
 """EP1 with first-order V&BM: close to the radial reference and radially symmetric; its
-3D analogue ep1-3d likewise, with the symmetry of its cubic lattice."""
+3D analogue ep1-3d likewise (first order with the symmetry of its cubic lattice, and
+MLS-WENO M = 2 + ADER)."""
 
 import numpy as np
 import pytest
@@ -37,21 +38,27 @@ def test_ep1_cut_near_radial_reference_and_symmetric(tmp_path):
     assert spread < 0.003
 
 
-def test_the_3d_spherical_blast_follows_the_radial_reference_with_its_cube_symmetry(tmp_path):
-    # Case ep1-3d at dx = 0.125 (7,208 particles), first order + RK3, t = 0.2, against
-    # the radial solution with alpha = 2. Measured: L1(rho) = 0.0177 (0.0133 at
-    # dx = 0.0625); the shock (the outermost particle beyond r = 0.6 above the mean of
-    # the reference's peak there and the outer 0.125) at 0.670 against 0.674.
+# Case ep1-3d at dx = 0.125 (7,208 particles), t = 0.2, against the radial solution
+# with alpha = 2. Measured L1(rho): first order + RK3 0.0177 (0.0133 at dx = 0.0625),
+# MLS-WENO M = 2 + ADER 0.0127 (0.0082); the shock (the outermost particle beyond
+# r = 0.6 above the mean of the reference's peak there and the outer 0.125) at 0.670
+# and 0.706 against 0.674.
+@pytest.mark.parametrize("reconstruction,integrator,measured", [
+    ({"name": "first-order"}, "rk3", 0.0177),
+    ({"name": "mls-weno", "order": 2}, "ader", 0.0127)])
+def test_the_3d_spherical_blast_follows_the_radial_reference_with_its_cube_symmetry(
+        tmp_path, reconstruction, integrator, measured):
     dx = 0.125
     simulation = Simulation.from_config({"case": {"name": "ep1-3d", "dx": dx},
-                                         "integrator": {"name": "rk3"},
+                                         "reconstruction": reconstruction,
+                                         "integrator": {"name": integrator},
                                          "output": {"directory": str(tmp_path), "every": 0,
                                                     "progress": False}})
     state = simulation.run()
     assert state.time == pytest.approx(0.2)
     density = simulation.primitives(state)[:, 0]
     reference = simulation.case.reference(simulation.equation, state.time, state.positions)
-    assert np.mean(np.abs(density - reference["rho"])) < 1.1 * 0.0177
+    assert np.mean(np.abs(density - reference["rho"])) < 1.1 * measured
     r = np.linalg.norm(state.positions, axis=1)
     grid = np.linspace(0.6, RADIUS, 2001)[:, None] * np.array([[1.0, 0.0, 0.0]])
     profile = simulation.case.reference(simulation.equation, state.time, grid)["rho"]
@@ -59,6 +66,11 @@ def test_the_3d_spherical_blast_follows_the_radial_reference_with_its_cube_symme
     shock = grid[profile > middle, 0].max()
     outer = r > 0.6
     assert abs(r[outer][density[outer] > middle].max() - shock) < dx
-    # The lattice is symmetric under a cyclic permutation of the axes: so is the run.
-    distance, image = cKDTree(state.positions).query(state.positions[:, [1, 2, 0]])
-    assert distance.max() < 1e-12 and np.abs(density[image] - density).max() < 1e-13
+    # The lattice is symmetric under a cyclic permutation of the axes: so is the run,
+    # to round-off at first order. MLS-WENO's octants split the lattice's neighbours
+    # that lie on the coordinate planes by the sign of an offset that is zero only
+    # until the particles move; from then on round-off picks the octant, and the
+    # measured asymmetry is 5e-5 (docs/comparisons.md).
+    if reconstruction["name"] == "first-order":
+        distance, image = cKDTree(state.positions).query(state.positions[:, [1, 2, 0]])
+        assert distance.max() < 1e-12 and np.abs(density[image] - density).max() < 1e-13
