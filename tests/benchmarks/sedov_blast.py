@@ -1,10 +1,12 @@
 """Conservation, blast radius and density error of the Vila scheme on the Sedov-Taylor
 point blast (case ``sedov``: E = 1 released at the centre of gas at rest, rho0 = 1, in
-the periodic square [-1.2, 1.2]^2), for a list of scheme configurations.
+the periodic square [-1.2, 1.2]^2; ``--case sedov-3d``: the periodic cube), for a list of
+scheme configurations.
 
     python tests/benchmarks/sedov_blast.py                  # the case's dx and t_end
     python tests/benchmarks/sedov_blast.py --dx 0.05        # coarse, a quick check
     python tests/benchmarks/sedov_blast.py --dx 0.03 --only 2 3 --t-end 0.5
+    python tests/benchmarks/sedov_blast.py --case sedov-3d --dx 0.05 --only 1 2 3
 
 Each configuration is one run of ``Simulation.from_config`` (the ``[scheme]`` keys
 ``geometry``, ``form`` and ``motion`` of ``vila``; reconstruction ``first-order`` or
@@ -31,7 +33,8 @@ Each row gives:
   conserves the mass of Lagrangian particles but not the energy;
 - the blast radius ``R_mid``, measured from the particles, and its relative error
   ``(R_mid - R) / R`` against the similarity solution's shock radius
-  ``R = shock_radius(t_end, E, rho0, gamma, 2)`` (0.840 at t = 0.7). The measure:
+  ``R = shock_radius(t_end, E, rho0, gamma, d)`` (0.840 at t = 0.7 in 2D, 0.783 at
+  t = 0.5 in 3D). The measure:
   the particles are binned by their distance ``r_i`` from the centre in bins of width
   dx (``[k dx, (k+1) dx)``, represented by their centres); each non-empty bin gets the
   volume-weighted mean density ``sum V_i rho_i / sum V_i`` (its mass over its volume,
@@ -76,7 +79,9 @@ import numpy as np
 
 from sphfv import Simulation
 from sphfv.core.errors import SphfvError, UnphysicalStateError
-from sphfv.plugins.cases.sedov import Sedov
+from sphfv.plugins.cases.sedov import Sedov, Sedov3D
+
+CASES = {case.name: case for case in (Sedov, Sedov3D)}
 from sphfv.plugins.reference.sedov import shock_radius
 
 
@@ -117,7 +122,7 @@ def blast_radius(positions: np.ndarray, volumes: np.ndarray, density: np.ndarray
     """The blast radius of the docstring: bins of ``width`` in ``r = |x|``, the
     volume-weighted mean density per non-empty bin, and the outermost radius at which
     it falls through the midpoint between ``rho0`` and its maximum."""
-    r = np.hypot(positions[:, 0], positions[:, 1])
+    r = np.linalg.norm(positions, axis=1)
     index = (r / width).astype(np.int64)
     count = int(index.max()) + 1
     volume = np.bincount(index, weights=volumes, minlength=count)
@@ -140,7 +145,8 @@ def blast_radius(positions: np.ndarray, volumes: np.ndarray, density: np.ndarray
 
 
 def config_dict(configuration: Configuration, dx: float | None, t_end: float | None,
-                cfl: float | None, directory: str, volume: str = "evolved") -> dict:
+                cfl: float | None, directory: str, volume: str = "evolved",
+                case_name: str = "sedov") -> dict:
     scheme = {"name": "vila", "geometry": configuration.geometry,
               "motion": configuration.motion, "volume": volume}
     if configuration.form is not None:
@@ -153,7 +159,7 @@ def config_dict(configuration: Configuration, dx: float | None, t_end: float | N
         integrator["t_end"] = t_end
     if cfl is not None:
         integrator["cfl"] = cfl
-    case = {"name": "sedov"}
+    case = {"name": case_name}
     if dx is not None:
         case["dx"] = dx
     return {"case": case, "scheme": scheme, "reconstruction": reconstruction,
@@ -168,7 +174,7 @@ def run(configuration: Configuration, arguments) -> dict:
         try:
             simulation = Simulation.from_config(config_dict(
                 configuration, arguments.dx, arguments.t_end, arguments.cfl, output,
-                arguments.volume))
+                arguments.volume, arguments.case))
             initial = simulation.state.volumes @ simulation.state.conserved
             particles = simulation.state.size
             state = simulation.run()
@@ -198,6 +204,7 @@ def run(configuration: Configuration, arguments) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--case", choices=tuple(CASES), default="sedov")
     parser.add_argument("--dx", type=float, default=None,
                         help="initial particle spacing (default: the case's, 0.02)")
     parser.add_argument("--t-end", type=float, default=None,
@@ -215,21 +222,23 @@ def main() -> None:
 
     # The case's defaults, and the reference at the final time on the initial lattice
     # (the measure's own bias at this dx).
-    defaults = Sedov.defaults()
+    case_class = CASES[arguments.case]
+    dimension = case_class.dimension
+    defaults = case_class.defaults()
     dx = arguments.dx if arguments.dx is not None else defaults["case"]["dx"]
     t_end = arguments.t_end if arguments.t_end is not None else defaults["integrator"]["t_end"]
     gamma = defaults["equation"]["gamma"]
     with tempfile.TemporaryDirectory() as output:
         lattice = Simulation.from_config(config_dict(CONFIGURATIONS[0], dx, t_end, None,
-                                                     output))
+                                                     output, case_name=arguments.case))
     parameters = lattice.case.parameters
     rho0 = float(parameters.density)
-    exact_radius = shock_radius(t_end, float(parameters.energy), rho0, gamma, 2)
+    exact_radius = shock_radius(t_end, float(parameters.energy), rho0, gamma, dimension)
     exact_density = lattice.case.reference(lattice.equation, t_end,
                                            lattice.state.positions)["rho"]
     calibration = blast_radius(lattice.state.positions, lattice.state.volumes,
                                exact_density, rho0, dx)
-    print(f"sedov, dx = {dx:g}, t = {t_end:g}, {lattice.state.size} particles, "
+    print(f"{arguments.case}, dx = {dx:g}, t = {t_end:g}, {lattice.state.size} particles, "
           f"cfl = {lattice.config.integrator.cfl:g}: shock radius R = {exact_radius:.4f}",
           flush=True)
     print(f"the measure on the reference at the initial lattice: R_mid = "

@@ -1,7 +1,8 @@
 """The Sedov-Taylor similarity solution and the 'sedov' case: the profile holds the
 released energy and the swept-up mass, solves the radial Euler equations and meets the
-strong-shock jump conditions; the shock radius follows the similarity law; the case's
-initial state holds E plus the ambient energy, and its reference is radial."""
+strong-shock jump conditions; the shock radius follows the similarity law; the cases'
+initial states (2D and 3D) hold E plus the ambient energy, and their references are
+radial."""
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from sphfv import Simulation
 from sphfv.core.errors import ConfigError
 from sphfv.equations.euler import Euler
 from sphfv.equations.tait import Tait
-from sphfv.plugins.cases.sedov import HALF_WIDTH, Sedov
+from sphfv.plugins.cases.sedov import HALF_WIDTH, Sedov, Sedov3D
 from sphfv.plugins.reference.sedov import sample, shock_radius
 
 GAMMA = 1.4
@@ -108,38 +109,42 @@ def test_profile_solves_the_radial_euler_equations(d):
     assert np.max(np.abs(residual) / scale) < 1e-6
 
 
-def test_sedov_case_initial_state_holds_e_plus_the_ambient_energy():
+@pytest.mark.parametrize("name,dimension,dx", [("sedov", 2, 0.05), ("sedov-3d", 3, 0.15)])
+def test_sedov_case_initial_state_holds_e_plus_the_ambient_energy(name, dimension, dx):
     energy, p_ambient = 2.0, 3e-6
     simulation = Simulation.from_config(
-        {"case": {"name": "sedov", "dx": 0.05, "energy": energy, "ambient_pressure": p_ambient,
+        {"case": {"name": name, "dx": dx, "energy": energy, "ambient_pressure": p_ambient,
                   "deposit_spacings": 3.0},
          "integrator": {"t_end": 0.0}})
     state = simulation.state
-    area = (2.0 * HALF_WIDTH) ** 2
-    assert state.volumes.sum() == pytest.approx(area, rel=1e-14)
+    assert state.dimension == dimension
+    volume = (2.0 * HALF_WIDTH) ** dimension
+    assert state.volumes.sum() == pytest.approx(volume, rel=1e-14)
     assert state.conserved[:, -1] @ state.volumes == pytest.approx(
-        energy + p_ambient * area / (GAMMA - 1.0), rel=1e-13)
+        energy + p_ambient * volume / (GAMMA - 1.0), rel=1e-13)
     # The energy sits within r0 = 3 spacings; outside it is the ambient gas at rest.
     heated = simulation.primitives()[:, -1] > p_ambient
-    assert np.hypot(*state.positions[heated].T).max() < 3.0 * 0.05
-    np.testing.assert_array_equal(state.conserved[:, 1:3], 0.0)
-    assert state.conserved[:, 0] @ state.volumes == pytest.approx(area, rel=1e-14)
+    assert np.linalg.norm(state.positions[heated], axis=1).max() < 3.0 * dx
+    np.testing.assert_array_equal(state.conserved[:, 1:1 + dimension], 0.0)
+    assert state.conserved[:, 0] @ state.volumes == pytest.approx(volume, rel=1e-14)
 
 
-def test_sedov_case_reference_is_radial_and_ambient_ahead_of_the_shock():
-    case = Sedov(Sedov.Parameters(), dx=0.05)
-    equation = Euler(Euler.Parameters(gamma=GAMMA), 2)
+@pytest.mark.parametrize("case_class,dimension", [(Sedov, 2), (Sedov3D, 3)])
+def test_sedov_case_reference_is_radial_and_ambient_ahead_of_the_shock(case_class, dimension):
+    case = case_class(case_class.Parameters(), dx=0.05)
+    equation = Euler(Euler.Parameters(gamma=GAMMA), dimension)
     t = 0.7
-    radius = shock_radius(t, 1.0, 1.0, GAMMA, 2)
+    radius = shock_radius(t, 1.0, 1.0, GAMMA, dimension)
     r = radius * np.array([0.0, 0.3, 0.9, 1.01])
-    angle = 0.6
-    positions = np.column_stack([r * np.cos(angle), r * np.sin(angle)])
+    direction = np.array([0.6, -0.48, 0.64][:dimension])
+    direction /= np.linalg.norm(direction)
+    positions = r[:, None] * direction
     reference = case.reference(equation, t, positions)
-    rho, u, p = sample(r, t, 1.0, 1.0, GAMMA, 2)
+    rho, u, p = sample(r, t, 1.0, 1.0, GAMMA, dimension)
     np.testing.assert_allclose(reference["rho"], rho, rtol=1e-14)
     np.testing.assert_allclose(reference["p"], p, rtol=1e-14)
-    np.testing.assert_allclose(reference["vx"], u * np.cos(angle), rtol=1e-14)
-    np.testing.assert_allclose(reference["vy"], u * np.sin(angle), rtol=1e-14)
+    for a, name in enumerate(["vx", "vy", "vz"][:dimension]):
+        np.testing.assert_allclose(reference[name], u * direction[a], rtol=1e-14)
     assert reference["rho"][-1] == 1.0 and reference["p"][-1] == 0.0
 
 
