@@ -5,9 +5,11 @@
     sphfv plugins                                    every plugin by kind: description,
                                                      distribution, parameters
     sphfv cases                                      the registered cases
-    sphfv plot SNAPSHOT|DIRECTORY [...] [--field F ...] [--cut y=0] [--label L ...] [-o PNG]
-                                                     one snapshot, or several overlaid
+    sphfv plot SNAPSHOT|DIRECTORY [...] [--field F ...] [--cut y=0 | --slice z=0]
+               [--label L ...] [-o PNG]              one snapshot, or several overlaid
                                                      on a cut / side by side as maps
+                                                     (3D: maps of a --slice z=0, or a
+                                                     --cut y=0,z=0)
     sphfv convergence CONFIG --dx DX DX [DX ...] [--field F ...] [--set ...] [-o DIRECTORY]
                                                      errors and observed orders against
                                                      the case's reference (convergence.md,
@@ -77,8 +79,12 @@ def _parser() -> argparse.ArgumentParser:
                       "the plot fields the snapshot's equation declares, its first "
                       "primitive variable unless it says otherwise: rho for euler, tait "
                       "and glm-mhd)")
-    plot.add_argument("--cut", default=None, help="e.g. y=0: particles on that line "
-                      "against the case's reference")
+    plot.add_argument("--cut", default=None, help="e.g. y=0, in 3D y=0,z=0 (a line along "
+                      "x): particles within half a spacing of that line against the "
+                      "case's reference")
+    plot.add_argument("--slice", default=None, metavar="AXIS=VALUE",
+                      help="3D only, e.g. z=0: a map of the particles within half a "
+                      "spacing of that plane (a 3D snapshot needs --slice or --cut)")
     plot.add_argument("--label", action="append", default=None,
                       help="legend label or panel title, one per snapshot in order "
                       "(default: integrator and scheme from the stored configuration)")
@@ -264,7 +270,7 @@ def _command(arguments) -> int:
     if arguments.command == "plot":
         from .plot import plot_snapshots
         print(plot_snapshots(arguments.snapshots, arguments.field, arguments.cut,
-                             arguments.output, arguments.label))
+                             arguments.output, arguments.label, arguments.slice))
         return 0
     from .convergence import run_study  # the last command argparse allows: convergence
 

@@ -1,5 +1,5 @@
-"""PNG plots of snapshots: 2D fields, or cuts against the case's reference solution;
-several snapshots overlaid on one cut or side by side as maps."""
+"""PNG plots of snapshots: 2D fields or slices of 3D ones, or cuts against the case's
+reference solution; several snapshots overlaid on one cut or side by side as maps."""
 
 from __future__ import annotations
 
@@ -17,17 +17,40 @@ from ..state import particle_spacing
 AXES = "xyz"
 
 
-def parse_cut(text: str, dimension: int) -> tuple[int, float]:
-    """``y=0`` -> (axis held fixed, value)."""
-    match = re.fullmatch(r"\s*([xyz])\s*=\s*(\S+)\s*", text)
-    try:
-        value = float(match.group(2)) if match else math.nan
-    except ValueError:
-        value = math.nan
-    if not match or AXES.index(match.group(1)) >= dimension or not math.isfinite(value):
-        raise ConfigError(f"--cut {text!r}: expected AXIS=VALUE with AXIS in "
-                          f"{', '.join(AXES[:dimension])} and VALUE a finite number")
-    return AXES.index(match.group(1)), value
+def _parse_levels(option: str, text: str, dimension: int, count: int):
+    """``"y=0,z=0"`` -> ((1, 0.0), (2, 0.0)): ``count`` different axes of a
+    ``dimension``-D snapshot, each with a finite value, in the order of the axes."""
+    parts = text.split(",")
+    pairs = {}
+    for part in parts:
+        match = re.fullmatch(r"\s*([xyz])\s*=\s*(\S+)\s*", part)
+        try:
+            value = float(match.group(2)) if match else math.nan
+        except ValueError:
+            value = math.nan
+        if match and AXES.index(match.group(1)) < dimension and math.isfinite(value):
+            pairs[AXES.index(match.group(1))] = value
+    if len(parts) != count or len(pairs) != count:
+        axes = ", ".join(AXES[:dimension])
+        if count == 1:
+            expected = f"AXIS=VALUE with AXIS in {axes} and VALUE a finite number"
+        else:
+            expected = (f"A=V,B=W with two different axes A, B in {axes} (the line runs "
+                        f"along the third) and V, W finite numbers")
+        raise ConfigError(f"{option} {text!r}: expected {expected}")
+    return tuple(sorted(pairs.items()))
+
+
+def parse_cut(text: str, dimension: int) -> tuple[tuple[int, float], ...]:
+    """The axes a cut holds fixed, with their values: ``y=0`` in 2D -> ((1, 0.0),),
+    ``y=0,z=0`` in 3D -> ((1, 0.0), (2, 0.0)); the line runs along the free axis."""
+    return _parse_levels("--cut", text, dimension, dimension - 1)
+
+
+def parse_slice(text: str) -> tuple[int, float]:
+    """``z=0`` -> (the axis normal to the plane of a 3D slice, its value)."""
+    ((axis, value),) = _parse_levels("--slice", text, 3, 1)
+    return axis, value
 
 
 def _stored_run(data: Snapshot, dimension: int):
@@ -111,22 +134,55 @@ def default_labels(paths: list[Path], snapshots: list[Snapshot]) -> list[str]:
     return labels
 
 
-def _cut_selection(data: Snapshot, cut: str | None):
-    """The particles a line plot shows: (axis along the line, mask, fixed axis or None,
-    level, file-name suffix)."""
+def _near(data: Snapshot, fixed, option: str, what: str, where: str) -> np.ndarray:
+    """The mask of the particles within half the median particle spacing of every
+    (axis, level) in ``fixed``; none is a ConfigError suggesting the nearest particle's
+    coordinates, since lattices often have no particle on a round value (ep1-3d's
+    cubic lattice has its planes at +-dx/2, none at 0)."""
     positions, volumes = data.state.positions, data.state.volumes
-    dimension = positions.shape[1]
+    half = 0.5 * np.median(particle_spacing(volumes, positions.shape[1]))
+    distance = np.max([np.abs(positions[:, axis] - level) for axis, level in fixed], axis=0)
+    selected = distance <= half
+    if not selected.any():
+        nearest = positions[np.argmin(distance)]
+        valid = ",".join(f"{AXES[axis]}={nearest[axis]:.4g}" for axis, _ in fixed)
+        raise ConfigError(f"{option}: no particle of {where} within half a spacing "
+                          f"({half:.4g}) of {what}; valid: values near the particles', "
+                          f"e.g. {valid} (the nearest particle's)")
+    return selected
+
+
+def _levels(fixed) -> str:
+    return ", ".join(f"{AXES[axis]} = {level:g}" for axis, level in fixed)
+
+
+def _cut_selection(data: Snapshot, cut: str | None, where: str):
+    """The particles a line plot shows: (axis along the line, mask, the fixed
+    (axis, level) pairs, file-name suffix)."""
+    dimension = data.state.positions.shape[1]
     if dimension == 1:
         if cut is not None:
             raise ConfigError(f"--cut {cut!r}: a 1D snapshot is already a line along x; "
                               f"leave out --cut")
-        return 0, np.ones(len(volumes), bool), None, 0.0, ""
-    fixed, level = parse_cut(cut, dimension)
-    if dimension > 2:
-        raise ConfigError("--cut on 3D snapshots is not supported yet")
-    spacing = np.median(particle_spacing(volumes, dimension))
-    selected = np.abs(positions[:, fixed] - level) <= 0.5 * spacing
-    return 1 - fixed, selected, fixed, level, f"_cut_{AXES[fixed]}{level:g}"
+        return 0, np.ones(len(data.state.volumes), bool), (), ""
+    fixed = parse_cut(cut, dimension)
+    (along,) = set(range(dimension)) - {axis for axis, _ in fixed}
+    selected = _near(data, fixed, f"--cut {cut!r}", f"the line {_levels(fixed)}", where)
+    suffix = "_cut_" + "_".join(f"{AXES[axis]}{level:g}" for axis, level in fixed)
+    return along, selected, fixed, suffix
+
+
+def _slice_selection(data: Snapshot, slice: str | None, where: str):
+    """The particles a map shows: (the two drawn axes, mask, title addition, file-name
+    suffix); in 2D all of them, on x and y."""
+    if slice is None:
+        return (0, 1), np.ones(len(data.state.volumes), bool), "", ""
+    normal, level = parse_slice(slice)
+    plane = _levels(((normal, level),))
+    selected = _near(data, ((normal, level),), f"--slice {slice!r}", f"the plane {plane}",
+                     where)
+    drawn = tuple(axis for axis in range(3) if axis != normal)
+    return drawn, selected, f", slice {plane}", f"_slice_{AXES[normal]}{level:g}"
 
 
 def _times(snapshots: list[Snapshot]) -> str:
@@ -135,27 +191,30 @@ def _times(snapshots: list[Snapshot]) -> str:
 
 
 def _fill_spacing(figure, markers) -> None:
-    """Size each particle's marker to its own spacing V^(1/2) on the drawn axes, so that
+    """Size each particle's marker to its own spacing V^(1/d) on the drawn axes, so that
     a map has no gaps where the particles have spread apart. ``markers``: (axis,
-    scatter, volumes) per map; the figure is laid out once for all of them."""
+    scatter, spacings) per map; the figure is laid out once for all of them."""
     figure.canvas.draw()
-    for axis, image, volumes in markers:
+    for axis, image, spacings in markers:
         width_points = axis.get_window_extent().width * 72.0 / figure.dpi
         lower, upper = axis.get_xlim()
         per_unit = width_points / (upper - lower)
-        image.set_sizes((1.05 * np.sqrt(volumes) * per_unit) ** 2)
+        image.set_sizes((1.05 * spacings * per_unit) ** 2)
 
 
 def snapshot_figure(paths, fields=None, cut: str | None = None,
-                    labels: list[str] | None = None):
+                    labels: list[str] | None = None, slice: str | None = None):
     """The figure :func:`plot_snapshots` saves, and the PNG path it defaults to.
 
     ``paths`` are snapshot files or run directories (their last snapshot); ``fields``
     primitive variables, by default the first snapshot's :func:`default_fields`. In 1D, or
-    with ``cut``, every snapshot is drawn against the free coordinate with its own
-    marker and colour and legend label, the first snapshot's case reference once as a
-    black line, one panel per field (stacked). In 2D without a cut: a grid of coloured
-    maps, rows = fields, columns = snapshots, one colour scale per field.
+    with ``cut`` (2D ``"y=0"``, 3D ``"y=0,z=0"``: the particles within half a particle
+    spacing of that line), every snapshot is drawn against the free coordinate with its
+    own marker and colour and legend label, the first snapshot's case reference once as
+    a black line, one panel per field (stacked). In 2D without a cut, and in 3D with
+    ``slice`` (``"z=0"``: the particles within half a spacing of that plane, drawn on
+    the two other axes): a grid of coloured maps, rows = fields, columns = snapshots,
+    one colour scale per field. A 3D snapshot needs ``slice`` or ``cut``.
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -171,6 +230,9 @@ def snapshot_figure(paths, fields=None, cut: str | None = None,
     if labels is not None and len(labels) != len(paths):
         raise ConfigError(f"--label given {len(labels)} time(s) for {len(paths)} "
                           f"snapshot(s): give one per snapshot, in the same order, or none")
+    if slice is not None and cut is not None:
+        raise ConfigError(f"--slice {slice!r} and --cut {cut!r} together: give one, --slice "
+                          f"AXIS=VALUE for a map of a plane or --cut A=V,B=W for a line")
     registry = default_registry()
     paths = [Path(registry.latest_snapshot(path)) for path in paths]
     snapshots = [registry.snapshot_reader(path).read(str(path)) for path in paths]
@@ -181,10 +243,17 @@ def snapshot_figure(paths, fields=None, cut: str | None = None,
         found = ", ".join(f"{str(path)!r} {d}D" for path, d in zip(paths, dimensions))
         raise ConfigError(f"snapshots of different dimensions cannot share a plot: {found}")
     dimension = dimensions[0]
+    if slice is not None and dimension < 3:
+        raise ConfigError(f"--slice {slice!r}: a {dimension}D snapshot has no plane to slice "
+                          f"(--slice is for 3D snapshots); leave out --slice")
+    if dimension == 3 and slice is None and cut is None:
+        raise ConfigError("a 3D snapshot is drawn on a plane or a line: give --slice "
+                          "AXIS=VALUE (a map of that plane) or --cut A=V,B=W (a line "
+                          "along the third axis)")
+    wheres = ["the snapshot" if single else repr(str(path)) for path in paths]
     for field in fields:
-        for path, data in zip(paths, snapshots):
+        for where, data in zip(wheres, snapshots):
             if field not in data.primitive_variables:
-                where = "the snapshot" if single else repr(str(path))
                 raise ConfigError(f"--field {field!r}: not in {where}; valid: "
                                   f"{', '.join(data.primitive_variables)}")
     if single:
@@ -195,8 +264,9 @@ def snapshot_figure(paths, fields=None, cut: str | None = None,
     suffix = "_".join(fields)
 
     if dimension == 1 or cut is not None:
-        selections = [_cut_selection(data, cut) for data in snapshots]
-        along, _, fixed, level, cut_suffix = selections[0]
+        selections = [_cut_selection(data, cut, where)
+                      for data, where in zip(snapshots, wheres)]
+        along, _, fixed, cut_suffix = selections[0]
         suffix += cut_suffix
         figure, axes = plt.subplots(len(fields), 1, figsize=(7, 5 if len(fields) == 1
                                     else 3.6 * len(fields)), dpi=120, sharex=True,
@@ -207,8 +277,8 @@ def snapshot_figure(paths, fields=None, cut: str | None = None,
         line = np.linspace(every.min(), every.max(), 2000) if every.size else np.zeros(0)
         points = np.zeros((line.size, dimension))
         points[:, along] = line
-        if fixed is not None:
-            points[:, fixed] = level
+        for axis, level in fixed:
+            points[:, axis] = level
         reference = reference_for(snapshots[0], points) if line.size else None
         for field, axis in zip(fields, axes[:, 0]):
             for index, (data, x, (_, selected, *_)) in enumerate(zip(snapshots, xs,
@@ -229,40 +299,52 @@ def snapshot_figure(paths, fields=None, cut: str | None = None,
         axes[-1, 0].set_xlabel(AXES[along])
     elif single and len(fields) == 1:
         data, field = snapshots[0], fields[0]
-        positions, volumes = data.state.positions, data.state.volumes
+        (horizontal, vertical), selected, plane, slice_suffix = _slice_selection(
+            data, slice, wheres[0])
+        suffix += slice_suffix
+        positions = data.state.positions[selected]
         figure, axis = plt.subplots(figsize=(7, 5), dpi=120)
-        image = axis.scatter(positions[:, 0], positions[:, 1], c=data.primitive(field),
-                             s=1.0, cmap="viridis", linewidths=0)
+        image = axis.scatter(positions[:, horizontal], positions[:, vertical],
+                             c=data.primitive(field)[selected], s=1.0, cmap="viridis",
+                             linewidths=0)
         axis.set_aspect("equal")
-        _fill_spacing(figure, [(axis, image, volumes)])
-        axis.set_xlabel("x")
-        axis.set_ylabel("y")
+        spacings = particle_spacing(data.state.volumes, dimension)[selected]
+        _fill_spacing(figure, [(axis, image, spacings)])
+        axis.set_xlabel(AXES[horizontal])
+        axis.set_ylabel(AXES[vertical])
         figure.colorbar(image, ax=axis, label=field)
-        axis.set_title(f"{names[0]}: {field} at t = {time}")
+        axis.set_title(f"{names[0]}: {field} at t = {time}{plane}")
     else:
+        selections = [_slice_selection(data, slice, where)
+                      for data, where in zip(snapshots, wheres)]
+        (horizontal, vertical), _, plane, slice_suffix = selections[0]
+        suffix += slice_suffix
         rows, columns = len(fields), len(snapshots)
         markers = []
         figure, axes = plt.subplots(rows, columns, figsize=(3.8 * columns + 1.4, 3.6 * rows),
                                     dpi=120, sharex=True, sharey=True, squeeze=False,
                                     layout="constrained")
         for row, field in enumerate(fields):
-            values = [data.primitive(field) for data in snapshots]
+            values = [data.primitive(field)[selected]
+                      for data, (_, selected, *_) in zip(snapshots, selections)]
             norm = Normalize(min(float(v.min()) for v in values),
                              max(float(v.max()) for v in values))
-            for column, data in enumerate(snapshots):
+            for column, (data, (_, selected, *_)) in enumerate(zip(snapshots, selections)):
                 axis = axes[row, column]
-                positions, volumes = data.state.positions, data.state.volumes
-                image = axis.scatter(positions[:, 0], positions[:, 1], c=values[column],
-                                     s=1.0, cmap="viridis", norm=norm, linewidths=0)
+                positions = data.state.positions[selected]
+                image = axis.scatter(positions[:, horizontal], positions[:, vertical],
+                                     c=values[column], s=1.0, cmap="viridis", norm=norm,
+                                     linewidths=0)
                 axis.set_aspect("equal")
-                markers.append((axis, image, volumes))
+                spacings = particle_spacing(data.state.volumes, dimension)[selected]
+                markers.append((axis, image, spacings))
                 axis.set_title(names[column] if rows == 1 else f"{names[column]}: {field}")
                 if row == rows - 1:
-                    axis.set_xlabel("x")
+                    axis.set_xlabel(AXES[horizontal])
                 if column == 0:
-                    axis.set_ylabel("y")
+                    axis.set_ylabel(AXES[vertical])
             figure.colorbar(image, ax=list(axes[row, :]), label=field)
-        figure.suptitle(f"t = {time}")
+        figure.suptitle(f"t = {time}{plane}")
         _fill_spacing(figure, markers)
     if single:
         default = paths[0].with_name(f"{paths[0].stem}_{suffix}.png")
@@ -272,12 +354,14 @@ def snapshot_figure(paths, fields=None, cut: str | None = None,
 
 
 def plot_snapshots(paths, fields=None, cut: str | None = None,
-                   output: str | Path | None = None, labels: list[str] | None = None) -> Path:
+                   output: str | Path | None = None, labels: list[str] | None = None,
+                   slice: str | None = None) -> Path:
     """Write the PNG of :func:`snapshot_figure` and return its path.
 
-    Default path: ``SNAPSHOT_FIELD[_cut_y0].png`` beside a single snapshot, or
-    ``comparison_FIELDS[_cut_y0].png`` beside the first of several; ``output`` a
-    ``.png`` path or a directory (the default name in it).
+    Default path: ``SNAPSHOT_FIELD[_cut_y0|_slice_z0].png`` beside a single snapshot, or
+    ``comparison_FIELDS[_cut_y0|_slice_z0].png`` beside the first of several (a 3D
+    cut: ``_cut_y0_z0``); ``output`` a ``.png`` path or a directory (the default name
+    in it).
     """
     import matplotlib.pyplot as plt
 
@@ -285,7 +369,7 @@ def plot_snapshots(paths, fields=None, cut: str | None = None,
     if output is not None and not output.is_dir() and output.suffix.lower() != ".png":
         raise ConfigError(f"-o {str(output)!r}: the plot is a PNG; give a name ending in "
                           f".png or a directory")
-    figure, default = snapshot_figure(paths, fields, cut, labels)
+    figure, default = snapshot_figure(paths, fields, cut, labels, slice)
     if output is None:
         output = default
     elif output.is_dir():
@@ -301,12 +385,15 @@ def plot_snapshots(paths, fields=None, cut: str | None = None,
 
 
 def plot_snapshot(path: str | Path, field: str | None = None, cut: str | None = None,
-                  output: str | Path | None = None) -> Path:
+                  output: str | Path | None = None, slice: str | None = None) -> Path:
     """Write a PNG of ``field`` (default: the equation's :func:`default_fields`) and
     return its path.
 
-    In 1D, or with ``cut`` (``"y=0"``: the particles within half a particle spacing of
-    that line), the field is plotted against the free coordinate together with the
-    case's reference solution when it has one; in 2D without a cut, as a coloured map.
+    In 1D, or with ``cut`` (``"y=0"``, in 3D ``"y=0,z=0"``: the particles within half a
+    particle spacing of that line), the field is plotted against the free coordinate
+    together with the case's reference solution when it has one; in 2D without a cut,
+    and in 3D with ``slice`` (``"z=0"``: the particles within half a spacing of that
+    plane), as a coloured map.
     """
-    return plot_snapshots([path], None if field is None else [field], cut, output)
+    return plot_snapshots([path], None if field is None else [field], cut, output,
+                          slice=slice)
