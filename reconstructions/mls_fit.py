@@ -65,23 +65,45 @@ def basis(x, y, z, row, out):
                 k += 1
 
 
+# Scaled offsets within this of an octant's bounding plane count on both of its sides,
+# and neighbours within this beyond h or 2 h as inside the stencil: lattices put
+# neighbours exactly on those planes and spheres, where round-off would pick.
+PLANE_TOLERANCE = 1e-9
+
+
 @njit(cache=True, inline="always")
-def sector(x, y, z):
-    """The one-sided stencil (1, 2, ...) of a neighbour at scaled offset (x, y, z): left
-    or right in 1D; in 2D the 45-degree sector [(s-1) pi/4, s pi/4) of its angle, found
-    by comparisons (atan2 for each of ~200 neighbours cost a third of the fit); in 3D
-    its octant, 1 + [x < 0] + 2 [y < 0] + 4 [z < 0]."""
+def sectors(x, y, z):
+    """The one-sided stencils of a neighbour at scaled offset (x, y, z), as a bit mask
+    (bit s - 1 set for stencil s = 1, 2, ...): left or right in 1D; in 2D the 45-degree
+    sector [(s-1) pi/4, s pi/4) of its angle, found by comparisons (atan2 for each of
+    ~200 neighbours cost a third of the fit); in 3D the octants
+    1 + [x < 0] + 2 [y < 0] + 4 [z < 0], with a neighbour on a coordinate plane
+    (|offset| <= PLANE_TOLERANCE) in the octants on both sides. A cubic lattice puts
+    many neighbours on those planes; with half-open octants round-off in their offsets,
+    once particles move, picks their side and breaks the lattice's symmetries by 4e-3
+    in a planar shock tube (docs/theory.md)."""
     if DIM == 1:
         return 1 if x < 0.0 else 2
-    if DIM == 3:
-        return 1 + (1 if x < 0.0 else 0) + (2 if y < 0.0 else 0) + (4 if z < 0.0 else 0)
-    if y >= 0.0:
-        if x > 0.0:
-            return 1 if y < x else 2
-        return 3 if y > -x else 4
-    if x < 0.0:
-        return 5 if -y < -x else 6
-    return 7 if -y > x else 8
+    if DIM == 2:
+        if y >= 0.0:
+            if x > 0.0:
+                return 1 if y < x else 2
+            return 4 if y > -x else 8
+        if x < 0.0:
+            return 16 if -y < -x else 32
+        return 64 if -y > x else 128
+    mask = 0
+    for octant in range(8):
+        inside = True
+        for axis in range(3):
+            offset = x if axis == 0 else (y if axis == 1 else z)
+            if (octant >> axis) & 1:
+                inside = inside and offset < PLANE_TOLERANCE
+            else:
+                inside = inside and offset > -PLANE_TOLERANCE
+        if inside:
+            mask |= 1 << octant
+    return mask
 
 
 @njit(cache=True, inline="always")
@@ -239,8 +261,8 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
     for c in prange(chunks):
         offsets = np.empty((capacity, 3))
         distance = np.empty(capacity)
-        sectors = np.empty(capacity, np.int64)
-        members = np.empty(capacity, np.int64)
+        masks = np.empty(capacity, np.int64)
+        members = np.empty(capacity * (nstencil - 1), np.int64)
         first = np.empty(nstencil + 1, np.int64)
         cursor = np.empty(nstencil + 1, np.int64)
         matrix = np.empty((ncoef, capacity))
@@ -264,14 +286,15 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 offsets[k, 1] = y
                 offsets[k, 2] = z
                 distance[k] = math.sqrt(x * x + y * y + z * z)
-                sectors[k] = sector(x, y, z)
+                masks[k] = sectors(x, y, z)
             # Bucket the neighbours by one-sided stencil (a counting sort), so that each
             # fit reads only its own rows: stencil s holds members[first[s]:first[s+1]].
             for s in range(nstencil + 1):
                 first[s] = 0
             for k in range(count):
-                if distance[k] <= 2.0:
-                    first[sectors[k]] += 1
+                if distance[k] <= 2.0 + PLANE_TOLERANCE:
+                    for s in range(1, nstencil):
+                        first[s] += (masks[k] >> (s - 1)) & 1
             total = 0
             for s in range(nstencil):
                 size = first[s]
@@ -280,14 +303,16 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 total += size
             first[nstencil] = total
             for k in range(count):
-                if distance[k] <= 2.0:
-                    members[cursor[sectors[k]]] = k
-                    cursor[sectors[k]] += 1
+                if distance[k] <= 2.0 + PLANE_TOLERANCE:
+                    for s in range(1, nstencil):
+                        if (masks[k] >> (s - 1)) & 1:
+                            members[cursor[s]] = k
+                            cursor[s] += 1
             for s in range(nstencil):
                 rows = 0
                 if s == 0:
                     for k in range(count):
-                        if distance[k] <= 1.0:
+                        if distance[k] <= 1.0 + PLANE_TOLERANCE:
                             basis(offsets[k, 0], offsets[k, 1], offsets[k, 2], rows, matrix)
                             j = neighbours[i, k]
                             for v in range(nv):

@@ -226,8 +226,8 @@ class MLSWENO(Reconstruction):
         """sigma_mls: the configured one, else 4 (the paper's) in 1D and 2D and 2.5 in 3D,
         where each octant within 2 h_mls then holds about (4/3) pi 2.5^3 = 65 particles
         for the 9 (M = 2) or 19 (M = 3) unknowns: at least the 2D default's ratio of
-        particles to unknowns (25 for 5 or 9), for under a sixth of the 3D neighbours
-        that 4 would bring (docs/theory.md)."""
+        particles to unknowns (25 for 5 or 9), for a quarter of the 3D neighbours that 4
+        would bring (docs/theory.md)."""
         chosen = self.parameters.sigma_mls
         if chosen is not None:
             return chosen
@@ -238,7 +238,7 @@ class MLSWENO(Reconstruction):
         return self.sigma(dimension) * particle_spacing(volumes, dimension)
 
     def stencil_radius(self, volumes, dimension):
-        return 2.0 * float(self.scale(volumes, dimension).max())
+        return (2.0 + 2.0 * mls_fit.PLANE_TOLERANCE) * float(self.scale(volumes, dimension).max())
 
     def compiled_constants(self, equation, dimension):
         return {"DIM": dimension, "ORDER": self.parameters.order,
@@ -262,7 +262,10 @@ class MLSWENO(Reconstruction):
         dimension = positions.shape[1]
         if dimension not in self._searches:
             self._searches[dimension] = StencilSearch(dimension)
-        return self._searches[dimension](positions, 2.0 * self.scale(volumes, dimension), n_local)
+        # Slightly beyond 2 h_mls, so that the fits' closed spheres (mls_fit.PLANE_TOLERANCE)
+        # find every neighbour they hold.
+        return self._searches[dimension](positions, (2.0 + 2.0 * mls_fit.PLANE_TOLERANCE)
+                                         * self.scale(volumes, dimension), n_local)
 
     def coefficients(self, positions, volumes, values, n_local, weights=None, lists=None):
         """WENO coefficients (n_local, ncoef * nv) of ``values (M, nv)`` at positions (M, d)

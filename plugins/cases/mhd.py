@@ -9,6 +9,9 @@ r"""MHD cases (paper section 3.3, NOTES.md's MHD section) for the ``glm-mhd`` eq
   travels at the Alfvén speed Bx / sqrt(rho) = 1 unchanged, for any amplitude a
   (Tóth 2000, section 6.1, in 1D). Particles move only across x, so the reference at a
   particle is the initial profile shifted by t.
+- ``alfven-wave-3d`` (beyond the paper): the same wave along the diagonal of the
+  periodic unit cube, phase ``2 pi (x + y + z - sqrt(3) t)``, one period by
+  ``t_end = 1/sqrt(3)``.
 - ``mhd-rotor`` (eq. 54, Balsara & Spicer 1999): rho = 10 and angular velocity 10 for
   r <= 0.1, rho = 1 at rest outside, p = 1, B = (2.5, 0, 0) in the Gaussian units of
   eq. (52), gamma = 1.4, t = 0.25, on the ring lattice of radius 0.6 with a free edge
@@ -125,6 +128,56 @@ class AlfvenWave(Case):
         return {k: np.broadcast_to(v, positions.shape[:1]) for k, v in profile.items()}
 
 
+# The 3D wave's frame: n along the cube's diagonal, e1 and e2 across it (n = e1 x e2).
+DIAGONAL = np.array([1.0, 1.0, 1.0]) / np.sqrt(3.0)
+ACROSS = (np.array([1.0, -1.0, 0.0]) / np.sqrt(2.0), np.array([1.0, 1.0, -2.0]) / np.sqrt(6.0))
+
+
+class AlfvenWave3D(AlfvenWave):
+    """Circularly polarised Alfvén wave along the diagonal of the periodic unit cube."""
+
+    name = "alfven-wave-3d"
+    dimension = 3
+
+    def extent(self):
+        return (1.0, 1.0, 1.0)
+
+    @classmethod
+    def defaults(cls):
+        defaults = super().defaults()
+        # 32^3 particles; the wavelength 1/sqrt(3) spans 18 spacings.
+        defaults["case"]["dx"] = 1.0 / 32
+        defaults["integrator"]["t_end"] = 1.0 / np.sqrt(3.0)
+        defaults["domain"].update(lower=[0.0] * 3, upper=[1.0] * 3)
+        return defaults
+
+    def _profile(self, positions, time=0.0):
+        """The wave of ``alfven-wave`` with x replaced by the distance along the
+        diagonal: phase ``2 pi (x + y + z - sqrt(3) t)`` (wave vector 2 pi (1, 1, 1),
+        so the cube is periodic for it), B = n + a (sin e1 + cos e2), v = -a (sin e1 +
+        cos e2); v is normal to n, so a particle keeps its phase and the reference at
+        its position is exact."""
+        a = self.parameters.amplitude
+        phase = 2.0 * np.pi * (positions.sum(axis=1) - np.sqrt(3.0) * time)
+        across = np.sin(phase)[:, None] * ACROSS[0] + np.cos(phase)[:, None] * ACROSS[1]
+        field = DIAGONAL + a * across
+        velocity = -a * across
+        return _state(positions.shape[0], rho=1.0, p=0.1,
+                      **{f"B{c}": field[:, k] for k, c in enumerate("xyz")},
+                      **{f"v{c}": velocity[:, k] for k, c in enumerate("xyz")})
+
+    def particles(self, equation):
+        _require_mhd(self.name, equation)
+        if equation.parameters.units != "heaviside-lorentz":
+            raise ConfigError(f"case {self.name} is written in Heaviside-Lorentz units")
+        positions, volumes = _lattice(self.dx, 1.0, 3)
+        return InitialParticles(positions, volumes, self._profile(positions))
+
+    def reference(self, equation, time, positions):
+        profile = self._profile(positions, time)
+        return {k: np.broadcast_to(v, positions.shape[:1]) for k, v in profile.items()}
+
+
 class MHDRotor(Case):
     """MHD rotor (eq. 54): a dense disc spinning in a magnetised gas at rest, t = 0.25."""
 
@@ -212,6 +265,7 @@ class OrszagTangPaper(OrszagTang):
 def register_cases(register):
     register(BrioWu)
     register(AlfvenWave)
+    register(AlfvenWave3D)
     register(MHDRotor)
     register(OrszagTang)
     register(OrszagTangPaper)

@@ -1,5 +1,6 @@
-"""One-dimensional shock tubes: Sod's with its exact solution (Toro, ch. 4), and the
-interacting blast waves of Woodward & Colella between two walls with a fine-grid one."""
+"""Shock tubes: Sod's with its exact solution (Toro, ch. 4), in 1D and as a 3D tube
+(``sod-3d``, beyond the paper), and the interacting blast waves of Woodward & Colella
+between two walls with a fine-grid reference."""
 
 from __future__ import annotations
 
@@ -64,6 +65,47 @@ class Sod(Case):
         return {"rho": rho, "vx": u + shift, "p": p}
 
 
+class Sod3D(Sod):
+    """Sod's shock tube in 3D: the states of ``sod`` on [0, 1] x [0, 0.24]^2, periodic in
+    y and z, free ends in x; the reference is the 1D exact solution along x."""
+
+    name = "sod-3d"
+    dimension = 3
+    # 24 spacings at the default dx (57,600 particles); down to dx = 0.02 the periodic
+    # cross-section holds twice the MLS-WENO stencil radius (2 h_mls = 5 spacings in 3D).
+    WIDTH = 0.24
+
+    def extent(self):
+        return (1.0, self.WIDTH, self.WIDTH)
+
+    @classmethod
+    def defaults(cls):
+        return {"case": {"dx": 0.01}, "equation": {"name": "euler", "gamma": 1.4},
+                "integrator": {"t_end": 0.2},
+                "domain": {"lower": [0.0, 0.0, 0.0], "upper": [1.0, cls.WIDTH, cls.WIDTH],
+                           "periodic": [False, True, True]}}
+
+    def particles(self, equation):
+        count = int(round(1.0 / self.dx))
+        across = int(round(self.WIDTH / self.dx))
+        x = (np.arange(count) + 0.5) / count
+        y = (np.arange(across) + 0.5) * self.WIDTH / across
+        positions = np.stack(np.meshgrid(x, y, y, indexing="ij"), -1).reshape(-1, 3)
+        inside = positions[:, 0] < self.parameters.x0
+        return InitialParticles(
+            positions=positions,
+            volumes=np.full(len(positions), self.WIDTH ** 2 / (count * across ** 2)),
+            primitives={"rho": np.where(inside, self.left[0], self.right[0]),
+                        "vx": np.where(inside, self.left[1], self.right[1])
+                        + self.parameters.frame_velocity,
+                        "vy": 0.0, "vz": 0.0,
+                        "p": np.where(inside, self.left[2], self.right[2])})
+
+    def reference(self, equation, time, positions):
+        return {**super().reference(equation, time, positions), "vy": 0.0 * positions[:, 1],
+                "vz": 0.0 * positions[:, 2]}
+
+
 # (rho, u, p) left of x = 0.1, between 0.1 and 0.9, right of 0.9 (Woodward & Colella,
 # J. Comput. Phys. 54, 1984, section IV.a).
 BLAST_STATES = ((1.0, 0.0, 1000.0), (1.0, 0.0, 0.01), (1.0, 0.0, 100.0))
@@ -120,4 +162,5 @@ class WoodwardColella(Case):
 @hookimpl
 def register_cases(register):
     register(Sod)
+    register(Sod3D)
     register(WoodwardColella)

@@ -51,8 +51,8 @@ def probed_first(positions, volumes, reconstruction, most):
     return positions[order], volumes[order], chosen.size
 
 
-# 3D lattices need 4.1 sigma_mls = 10 spacings of margin at the default sigma_mls = 2.5.
-EXACTNESS_COUNT = {1: 200, 2: 34, 3: 24}
+# 3D lattices need 4.1 sigma_mls = 10.25 spacings of margin at the default sigma_mls = 2.5.
+EXACTNESS_COUNT = {1: 200, 2: 34, 3: 26}
 
 
 @pytest.mark.parametrize("dimension,order", [(d, m) for d in (1, 2, 3) for m in (1, 2, 3)])

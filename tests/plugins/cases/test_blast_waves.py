@@ -1,5 +1,5 @@
 """EP1 with first-order V&BM: close to the radial reference and radially symmetric; its
-3D analogue ep1-3d likewise (first order with the symmetry of its cubic lattice, and
+3D analogue ep1-3d likewise, with the symmetry of its cubic lattice (first order and
 MLS-WENO M = 2 + ADER)."""
 
 import numpy as np
@@ -67,10 +67,7 @@ def test_the_3d_spherical_blast_follows_the_radial_reference_with_its_cube_symme
     outer = r > 0.6
     assert abs(r[outer][density[outer] > middle].max() - shock) < dx
     # The lattice is symmetric under a cyclic permutation of the axes: so is the run,
-    # to round-off at first order. MLS-WENO's octants split the lattice's neighbours
-    # that lie on the coordinate planes by the sign of an offset that is zero only
-    # until the particles move; from then on round-off picks the octant, and the
-    # measured asymmetry is 5e-5 (docs/comparisons.md).
-    if reconstruction["name"] == "first-order":
-        distance, image = cKDTree(state.positions).query(state.positions[:, [1, 2, 0]])
-        assert distance.max() < 1e-12 and np.abs(density[image] - density).max() < 1e-13
+    # to round-off (MLS-WENO's octants hold the neighbours on their bounding planes on
+    # both sides; with half-open octants round-off picked a side, measured 5e-5).
+    distance, image = cKDTree(state.positions).query(state.positions[:, [1, 2, 0]])
+    assert distance.max() < 1e-12 and np.abs(density[image] - density).max() < 1e-13

@@ -1,6 +1,6 @@
 """GLM-MHD runs: with B = 0 the Euler solution, Brio–Wu against a fine-grid reference,
-the order of accuracy on an exact Alfvén wave, and what divergence cleaning does on the
-Orszag–Tang vortex."""
+the order of accuracy on an exact Alfvén wave (and the 3D wave's initial state), and
+what divergence cleaning does on the Orszag–Tang vortex."""
 
 import numpy as np
 import pytest
@@ -80,3 +80,27 @@ def test_orszag_tang_cleaning_keeps_the_divergence_of_b_small(tmp_path):
     assert measures[True]["B_divergence_max"] < 0.08, measures
     assert measures[False]["B_divergence_mean"] > 1.5 * measures[True]["B_divergence_mean"]
     assert measures[False]["B_divergence_max"] > 1.3 * measures[True]["B_divergence_max"]
+
+
+def test_the_3d_alfven_wave_starts_as_the_exact_wave_along_the_diagonal(tmp_path):
+    """alfven-wave-3d: B = n + a (sin e1 + cos e2), v = n - B with n the cube's diagonal,
+    so B . n = 1 (the field varies only along n: divergence free), |B - n| = a, rho and
+    p uniform; the reference repeats after one period 1/sqrt(3) and is the initial
+    state at t = 0."""
+    simulation = Simulation.from_config({"case": {"name": "alfven-wave-3d", "dx": 1.0 / 12},
+                                         "integrator": {"t_end": 0.0},
+                                         "output": {"directory": str(tmp_path)}})
+    names = simulation.equation.primitive_variables
+    w = simulation.primitives()
+    field = w[:, [names.index(c) for c in ("Bx", "By", "Bz")]]
+    velocity = w[:, [names.index(c) for c in ("vx", "vy", "vz")]]
+    n = np.ones(3) / np.sqrt(3.0)
+    assert np.max(np.abs(field @ n - 1.0)) < 1e-15
+    assert np.max(np.abs(np.linalg.norm(field - n, axis=1) - 0.1)) < 1e-15
+    assert np.max(np.abs(velocity - (n - field))) < 1e-15
+    positions = simulation.state.positions
+    start = simulation.case.reference(simulation.equation, 0.0, positions)
+    later = simulation.case.reference(simulation.equation, 1.0 / np.sqrt(3.0), positions)
+    for name in names:
+        assert np.max(np.abs(w[:, names.index(name)] - start[name])) < 1e-15
+        assert np.max(np.abs(later[name] - start[name])) < 1e-13

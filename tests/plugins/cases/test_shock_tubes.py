@@ -1,4 +1,5 @@
-"""First-order V&BM on Sod's shock tube against the exact solution (Toro ch. 4)."""
+"""V&BM on Sod's shock tube against the exact solution (Toro ch. 4), in 1D and as a
+planar problem in 3D (first order and MLS-WENO M = 2 + ADER)."""
 
 import numpy as np
 import pytest
@@ -41,3 +42,43 @@ def test_sod_in_a_moving_frame_gives_the_same_profile_shifted(sod, tmp_path):
     assert np.max(np.abs(w_fast[:, 0] - w_rest[:, 0])) < 1e-11
     assert np.max(np.abs(w_fast[:, 2] - w_rest[:, 2])) < 1e-11
     assert np.max(np.abs(w_fast[:, 1] - 1.0 - w_rest[:, 1])) < 1e-11
+
+
+def shock_tube_3d(tmp_path, reconstruction, integrator):
+    """sod-3d at dx = 0.02 (50 x 12 x 12 particles) to t = 0.2."""
+    simulation = Simulation.from_config(
+        {"case": {"name": "sod-3d", "dx": 0.02}, "reconstruction": reconstruction,
+         "integrator": {"name": integrator},
+         "output": {"directory": str(tmp_path), "every": 0, "progress": False}})
+    simulation.run()
+    return simulation
+
+
+# Measured at dx = 0.02: L1(rho) 0.0446 (first order + RK3; 0.0447 for sod in 1D at the
+# same dx), 0.0203 (MLS-WENO M = 2 + ADER; 0.0287 in 1D); the shock at 0.865 and 0.859
+# (0.858 and 0.858 in 1D) against the exact 0.8504.
+@pytest.mark.parametrize("reconstruction,integrator,measured", [
+    ({"name": "first-order"}, "rk3", 0.0446),
+    ({"name": "mls-weno", "order": 2}, "ader", 0.0203)])
+def test_the_3d_shock_tube_is_planar_and_puts_the_shock_where_the_exact_solution_does(
+        tmp_path, reconstruction, integrator, measured):
+    from sphfv.core.testing import front_position
+
+    simulation = shock_tube_3d(tmp_path, reconstruction, integrator)
+    state = simulation.state
+    primitive = simulation.primitives()
+    # Periodic in y and z on a lattice: every particle of one initial layer x = const
+    # keeps the layer's state and x. Measured spread: 3e-15 at first order, 2.8e-12
+    # with M = 2 (the WENO weights' (epsilon + beta)^-4 magnify round-off where beta is
+    # near epsilon); with half-open octants and stencil spheres, 5e-3.
+    layer = state.ids // 144
+    for values in (primitive[:, 0], primitive[:, 1], state.positions[:, 0]):
+        means = np.bincount(layer, weights=values) / 144.0
+        assert np.max(np.abs(values - means[layer])) <= 1e-10 * np.abs(values).max()
+    assert np.max(np.abs(primitive[:, 2:4])) <= 1e-10
+    exact = simulation.case.reference(simulation.equation, state.time, state.positions)
+    assert np.mean(np.abs(primitive[:, 0] - exact["rho"])) < 1.1 * measured
+    first = np.bincount(layer, weights=state.positions[:, 0]) / 144.0
+    density = np.bincount(layer, weights=primitive[:, 0]) / 144.0
+    shock = front_position(first, density, 0.26557, 0.125)
+    assert abs(shock - 0.8504) < 0.02, shock
