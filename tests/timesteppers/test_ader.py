@@ -308,3 +308,31 @@ def test_ader_midpoint_states_keep_every_positive_primitive_within_its_bounds(tm
     admissible = rows((1.0, 1.0, 1.5))
     assert midpoint(admissible)[2] == pytest.approx(1.5 * own_w[0, 2])
     assert not np.allclose(rate(admissible), own_rate)
+
+
+def density_wave_error_3d(tmp_path, count):
+    """Volume-weighted L1(rho) of ``rho = 1 + 0.2 sin(2 pi (x + y + z))`` at p = 1 carried
+    by the velocity (1, 1, 1) through the periodic unit cube to t = 0.05, on fixed
+    particles (``motion = "eulerian"``) of a lattice jittered by up to 0.1 spacings."""
+    positions, volumes = perturbed_lattice(count, 3, np.random.default_rng(1), 0.1,
+                                           volume_spread=0.0)
+    simulation = Simulation.from_particles(
+        {"scheme": {"motion": "eulerian"}, "reconstruction": {"name": "mls-weno", "order": 2},
+         "integrator": {"name": "ader", "t_end": 0.05},
+         "domain": {"lower": [0.0] * 3, "upper": [1.0] * 3, "periodic": True},
+         "output": {"directory": str(tmp_path / str(count)), "every": 0, "progress": False}},
+        positions, volumes, {"rho": 1.0 + 0.2 * np.sin(2 * np.pi * positions.sum(axis=1)),
+                             "p": 1.0, "vx": 1.0, "vy": 1.0, "vz": 1.0})
+    state = simulation.run()
+    exact = 1.0 + 0.2 * np.sin(2 * np.pi * (state.positions.sum(axis=1) - 3.0 * state.time))
+    return float(state.volumes @ np.abs(simulation.primitives()[:, 0] - exact)
+                 / state.volumes.sum())
+
+
+def test_ader_m2_converges_at_second_order_on_a_smooth_3d_wave(tmp_path):
+    """12^3, 16^3, 24^3 particles. Measured L1(rho): 3.160e-2, 1.631e-2, 5.902e-3
+    (orders 2.30, 2.51; 2.18 from 32^3 to 64^3, docs/comparisons.md)."""
+    counts = [12, 16, 24]
+    errors = [density_wave_error_3d(tmp_path, count) for count in counts]
+    orders = observed_orders([1.0 / count for count in counts], errors)[1:]
+    assert min(orders) >= 2.0, (errors, orders)
