@@ -68,9 +68,7 @@ def basis(x, y, z, row, out):
 # Scaled offsets within this of an octant's bounding plane count on both of its sides,
 # and neighbours within this beyond h or 2 h as inside the stencil: lattices put
 # neighbours exactly on those planes and spheres, where round-off would pick.
-EDGE_TOLERANCE = 1e-9
-# The octants 1 + [x < 0] + 2 [y < 0] + 4 [z < 0] on the negative side of x, y, z.
-NEGATIVE_SIDE = (0b10101010, 0b11001100, 0b11110000)
+PLANE_TOLERANCE = 1e-9
 
 
 @njit(cache=True, inline="always")
@@ -80,7 +78,7 @@ def sectors(x, y, z):
     sector [(s-1) pi/4, s pi/4) of its angle, found by comparisons (atan2 for each of
     ~200 neighbours cost a third of the fit); in 3D the octants
     1 + [x < 0] + 2 [y < 0] + 4 [z < 0], with a neighbour on a coordinate plane
-    (|offset| < EDGE_TOLERANCE) in the octants on both sides. A cubic lattice puts
+    (|offset| <= PLANE_TOLERANCE) in the octants on both sides. A cubic lattice puts
     many neighbours on those planes; with half-open octants round-off in their offsets,
     once particles move, picks their side and breaks the lattice's symmetries by 4e-3
     in a planar shock tube (docs/theory.md)."""
@@ -94,15 +92,17 @@ def sectors(x, y, z):
         if x < 0.0:
             return 16 if -y < -x else 32
         return 64 if -y > x else 128
-    # Bit s - 1 of an octant s with a negative offset along axis a is set in
-    # NEGATIVE_SIDE[a]; a clear side rules out the octants across it.
-    mask = 255
-    for axis in range(3):
-        offset = x if axis == 0 else (y if axis == 1 else z)
-        if offset >= EDGE_TOLERANCE:
-            mask &= 255 ^ NEGATIVE_SIDE[axis]
-        elif offset <= -EDGE_TOLERANCE:
-            mask &= NEGATIVE_SIDE[axis]
+    mask = 0
+    for octant in range(8):
+        inside = True
+        for axis in range(3):
+            offset = x if axis == 0 else (y if axis == 1 else z)
+            if (octant >> axis) & 1:
+                inside = inside and offset < PLANE_TOLERANCE
+            else:
+                inside = inside and offset > -PLANE_TOLERANCE
+        if inside:
+            mask |= 1 << octant
     return mask
 
 
@@ -292,7 +292,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
             for s in range(nstencil + 1):
                 first[s] = 0
             for k in range(count):
-                if distance[k] <= 2.0 + EDGE_TOLERANCE:
+                if distance[k] <= 2.0 + PLANE_TOLERANCE:
                     for s in range(1, nstencil):
                         first[s] += (masks[k] >> (s - 1)) & 1
             total = 0
@@ -303,7 +303,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 total += size
             first[nstencil] = total
             for k in range(count):
-                if distance[k] <= 2.0 + EDGE_TOLERANCE:
+                if distance[k] <= 2.0 + PLANE_TOLERANCE:
                     for s in range(1, nstencil):
                         if (masks[k] >> (s - 1)) & 1:
                             members[cursor[s]] = k
@@ -312,7 +312,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 rows = 0
                 if s == 0:
                     for k in range(count):
-                        if distance[k] <= 1.0 + EDGE_TOLERANCE:
+                        if distance[k] <= 1.0 + PLANE_TOLERANCE:
                             basis(offsets[k, 0], offsets[k, 1], offsets[k, 2], rows, matrix)
                             j = neighbours[i, k]
                             for v in range(nv):
