@@ -69,6 +69,16 @@ def basis(x, y, z, row, out):
 # and neighbours within this beyond h or 2 h as inside the stencil: lattices put
 # neighbours exactly on those planes and spheres, where round-off would pick.
 PLANE_TOLERANCE = 1e-9
+# A basis column whose part independent of the earlier columns has a root mean square
+# over a stencil's rows below this (offsets in units of h_mls, so a monomial of degree k
+# in units of h_mls^k) has no extent: the stencil lies on a plane or line through
+# particle i, up to round-off or PLANE_TOLERANCE. The
+# fits' own rank tests are relative (QR's to the largest column, the normal equations'
+# after equilibrating every column to unit norm) and take such a column of round-off for
+# a direction, whose derivative is then round-off divided by round-off: a free end's
+# outward octants, which hold only the end layer's particles, amplified a planar shock
+# tube's round-off to 3e-3 (tests/reconstructions/test_mls_weno.py).
+NEGLIGIBLE_EXTENT = 1e-6
 
 
 @njit(cache=True, inline="always")
@@ -104,6 +114,13 @@ def sectors(x, y, z):
         if inside:
             mask |= 1 << octant
     return mask
+
+
+@njit(cache=True, inline="always")
+def negligible(norm, rows):
+    """Whether a basis column's independent part, of Euclidean ``norm`` over ``rows``
+    rows, has no extent (NEGLIGIBLE_EXTENT)."""
+    return not norm >= NEGLIGIBLE_EXTENT * math.sqrt(rows)
 
 
 @njit(cache=True, inline="always")
@@ -149,7 +166,7 @@ def least_squares(matrix, rows, rhs, columns, solution, work):
             for v in range(columns):
                 reflect(work, length, col, rows, rhs[v])
     for col in range(unknowns):
-        if abs(matrix[col, col]) < 1e-10 * largest:
+        if abs(matrix[col, col]) < 1e-10 * largest or negligible(abs(matrix[col, col]), rows):
             return False
     for v in range(columns):
         for col in range(unknowns - 1, -1, -1):
@@ -173,7 +190,7 @@ def normal_equations(matrix, rows, rhs, columns, solution, gram, scaling):
         norm = 0.0
         for r in range(rows):
             norm += matrix[a, r] * matrix[a, r]
-        if norm == 0.0:
+        if negligible(math.sqrt(norm), rows):
             return False
         scaling[a] = 1.0 / math.sqrt(norm)
     for a in range(unknowns):
@@ -192,7 +209,7 @@ def normal_equations(matrix, rows, rhs, columns, solution, gram, scaling):
         diagonal = gram[a, a]
         for b in range(a):
             diagonal -= gram[a, b] * gram[a, b]
-        if diagonal <= 1e-12:
+        if diagonal <= 1e-12 or negligible(math.sqrt(diagonal) / scaling[a], rows):
             return False
         smallest = min(smallest, diagonal)
         diagonal = math.sqrt(diagonal)

@@ -81,6 +81,41 @@ def test_polynomials_of_degree_m_are_exact_from_every_stencil(dimension, order):
     assert worst <= 1e-10
 
 
+@pytest.mark.parametrize("dimension,order", [(d, m) for d in (2, 3) for m in (1, 2, 3)])
+def test_a_stencil_flat_to_round_off_is_dropped_not_fitted(dimension, order):
+    # A particle at the middle of a lattice's top face: its first one-sided stencil (the
+    # sector [0, pi/4) in 2D, the octant x, y, z >= 0 in 3D) holds only the face's other
+    # particles. Lifted by round-off (1e-12 spacings) or within the octants' plane
+    # tolerance (2e-9 spacings), the stencil has no extent across the face and its fit
+    # must be dropped (coefficients zero); the fits' relative rank tests took it for a
+    # direction and fitted noise divided by the lift. Lifted by half a spacing to
+    # one, the same stencil is a thin but genuine one and is fitted; its sphere 2 h_mls
+    # of 12 (2D) and 6 (3D) spacings holds enough of the face for a cubic's 9 or 19.
+    rng = np.random.default_rng(dimension + 10 * order)
+    count, sigma_mls = {2: (28, 6.0), 3: (16, 3.0)}[dimension]
+    axes = np.meshgrid(*[(np.arange(count) + 0.5) / count] * dimension, indexing="ij")
+    lattice_points = np.stack(axes, -1).reshape(-1, dimension)
+    centre = np.full(dimension, (count // 2 + 0.5) / count)
+    centre[-1] = (count - 0.5) / count
+    probe = int(np.argmin(np.sum((lattice_points - centre) ** 2, axis=1)))
+    face = np.nonzero(np.isclose(lattice_points[:, -1], centre[-1]))[0]
+    face = face[face != probe]
+    order_first = np.concatenate([[probe], np.setdiff1d(np.arange(len(lattice_points)), [probe])])
+    values = rng.normal(size=(len(lattice_points), 1))
+    reconstruction = MLSWENO(MLSWENO.Parameters(order=order, sigma_mls=sigma_mls))
+    only_first = np.zeros(9)
+    only_first[1] = 1.0
+    fitted = {}
+    for lift in (1e-12, 2e-9, 1.0):
+        positions = lattice_points.copy()
+        positions[face, -1] += lift / count * rng.uniform(0.5, 1.0, face.size)
+        volumes = np.full(len(positions), count ** -dimension)
+        fitted[lift] = reconstruction.coefficients(positions[order_first], volumes,
+                                                   values[order_first], 1, only_first)[0]
+    assert np.all(fitted[1e-12] == 0.0) and np.all(fitted[2e-9] == 0.0)
+    assert np.all(np.isfinite(fitted[1.0])) and np.abs(fitted[1.0]).max() > 0.0
+
+
 def smooth_field(points):
     """sin(2 pi x) cos(2 pi y) cos(2 pi z), in as many of x, y, z as points have: (K, 1)."""
     value = np.sin(2 * np.pi * points[:, 0])

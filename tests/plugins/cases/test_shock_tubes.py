@@ -68,15 +68,17 @@ def test_the_3d_shock_tube_is_planar_and_puts_the_shock_where_the_exact_solution
     state = simulation.state
     primitive = simulation.primitives()
     # Periodic in y and z on a lattice: every particle of one initial layer x = const
-    # keeps the layer's state and x. Measured spread: 3e-15 at first order; with M = 2
-    # 2.8e-12 on one thread and 1.1e-9 on two (the WENO weights' (epsilon + beta)^-4
-    # magnify round-off where beta is near epsilon, and the threads' chunks change
-    # its order); with half-open octants and stencil spheres, 5e-3.
+    # keeps the layer's state and x. Measured spread relative to the largest value:
+    # 3e-15 at first order, 4e-15 with M = 2 (serial or parallel loops, 1 or 2 threads);
+    # vy, vz within 6e-16. With half-open octants and stencil spheres, 5e-3; with the
+    # fits' relative rank tests alone, which fitted the free ends' flat outward octants
+    # (mls_fit.NEGLIGIBLE_EXTENT), 1e-11 to 3e-3, depending on how the compiled loops
+    # happened to round.
     layer = state.ids // 144
     for values in (primitive[:, 0], primitive[:, 1], state.positions[:, 0]):
         means = np.bincount(layer, weights=values) / 144.0
-        assert np.max(np.abs(values - means[layer])) <= 1e-8 * np.abs(values).max()
-    assert np.max(np.abs(primitive[:, 2:4])) <= 1e-8
+        assert np.max(np.abs(values - means[layer])) <= 1e-12 * np.abs(values).max()
+    assert np.max(np.abs(primitive[:, 2:4])) <= 1e-12
     exact = simulation.case.reference(simulation.equation, state.time, state.positions)
     assert np.mean(np.abs(primitive[:, 0] - exact["rho"])) < 1.1 * measured
     first = np.bincount(layer, weights=state.positions[:, 0]) / 144.0
