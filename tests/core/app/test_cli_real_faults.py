@@ -9,7 +9,9 @@ not mocks: a Sod tube of 500 particles writing a snapshot every few steps (51 in
   writer's reader and equal to the same snapshot of an uninterrupted run, the series has
   no gap and the XDMF index is well formed; ``sphfv restart`` from the last snapshot
   removes the orphaned temporary files and, once not killed, exits 0 with the whole
-  series of the uninterrupted run, bitwise.
+  series of the uninterrupted run, bitwise. The runs are niced below the polling test,
+  and a sequence whose run finished before the poll saw a moment is repeated (at most
+  three times): under load, writes of a few milliseconds were all missed.
 - a full file system: a file-size limit (``RLIMIT_FSIZE``, SIGXFSZ ignored, so a write
   past it fails with EFBIG; no root needed), below the size of one snapshot and below
   the size the XDMF index grows to, and a 1 MiB tmpfs (mounted where this process may:
@@ -150,6 +152,11 @@ def wait_for_progress(process, directory: Path, count: int) -> None:
         time.sleep(0.005)
 
 
+class MissedMoment(Exception):
+    """The run finished before the poll saw the moment to kill it at: a write lasts
+    milliseconds, and a loaded machine can deschedule the poll through all of them."""
+
+
 def kill_at(process, directory: Path, moment: str) -> set[str]:
     """SIGKILL ``process`` at ``moment``: "snapshot" while a snapshot is being written
     (its temporary file exists), "index" while snapshots.xdmf is, "between" while nothing
@@ -163,7 +170,8 @@ def kill_at(process, directory: Path, moment: str) -> set[str]:
 
     deadline = time.monotonic() + DEADLINE
     while True:
-        assert process.poll() is None, f"the run ended before a kill {moment}: {finish(process)}"
+        if process.poll() is not None:
+            raise MissedMoment(f"the run ended before a kill {moment}: {finish(process)}")
         assert time.monotonic() < deadline, f"no moment {moment} seen"
         if not there(temporaries(directory)):
             continue  # a write lasts milliseconds: poll without sleeping
@@ -179,10 +187,15 @@ def kill_at(process, directory: Path, moment: str) -> set[str]:
         os.kill(process.pid, signal.SIGCONT)
 
 
-def test_kill_9_during_writes_leaves_only_complete_snapshots_and_restart_continues_without_gap(
-        reference, tmp_path):
-    run = tmp_path / "run"
-    process = sphfv("run", write_config(tmp_path / "sod.json", run))
+def below_the_poll():  # in the child, before it runs sphfv
+    os.nice(10)
+
+
+def kill_three_times(reference, run: Path, config: Path) -> tuple[int, str, str]:
+    """Kill the run at each moment, check the series after each kill and restart it
+    from its last snapshot; the last restart's exit status and output. The runs are
+    niced below the poll, so that a loaded machine deschedules them, not the poll."""
+    process = sphfv("run", write_config(config, run), preexec_fn=below_the_poll)
     try:
         orphans, written = set(), 0
         # The shortest write first, while the most writes are ahead.
@@ -199,12 +212,28 @@ def test_kill_9_during_writes_leaves_only_complete_snapshots_and_restart_continu
             series = assert_complete_series(run, reference, where)
             assert series, where
             orphans, written = left, len(series)
-            process = sphfv("restart", series[max(series)])
-        status, stdout, stderr = finish(process)
+            process = sphfv("restart", series[max(series)], preexec_fn=below_the_poll)
+        return finish(process)
     finally:
         if process.poll() is None:  # a failed assertion: no run left behind
             process.kill()
             process.communicate()
+
+
+def test_kill_9_during_writes_leaves_only_complete_snapshots_and_restart_continues_without_gap(
+        reference, tmp_path):
+    # A moment missed is the poll's luck, not the writer's fault: the whole sequence
+    # again, in a new directory, up to three times.
+    for attempt in range(3):
+        run = tmp_path / f"run{attempt}"
+        try:
+            status, stdout, stderr = kill_three_times(reference, run,
+                                                      tmp_path / f"sod{attempt}.json")
+            break
+        except MissedMoment as missed:
+            last_miss = missed
+    else:
+        pytest.fail(f"three attempts missed a moment; the last: {last_miss}")
     assert status == 0, stderr
     assert stdout.strip().endswith(f"last snapshot {run / f'snapshot_{LAST_INDEX:04d}.h5'}")
     assert not temporaries(run), temporaries(run)
