@@ -68,16 +68,18 @@ def basis(x, y, z, row, out):
 # Scaled offsets within this of an octant's bounding plane count on both of its sides,
 # and neighbours within this beyond h or 2 h as inside the stencil: lattices put
 # neighbours exactly on those planes and spheres, where round-off would pick.
-PLANE_TOLERANCE = 1e-9
+EDGE_TOLERANCE = 1e-9
+# The octants 1 + [x < 0] + 2 [y < 0] + 4 [z < 0] on the negative side of x, y, z.
+NEGATIVE_SIDE = (0b10101010, 0b11001100, 0b11110000)
 # A basis column whose part independent of the earlier columns has a root mean square
 # over a stencil's rows below this (offsets in units of h_mls, so a monomial of degree k
 # in units of h_mls^k) has no extent: the stencil lies on a plane or line through
-# particle i, up to round-off or PLANE_TOLERANCE. The
-# fits' own rank tests are relative (QR's to the largest column, the normal equations'
-# after equilibrating every column to unit norm) and take such a column of round-off for
-# a direction, whose derivative is then round-off divided by round-off: a free end's
-# outward octants, which hold only the end layer's particles, amplified a planar shock
-# tube's round-off to 3e-3 (tests/reconstructions/test_mls_weno.py).
+# particle i, up to round-off or EDGE_TOLERANCE. The fits' own rank tests are relative
+# (QR's to the largest column, the normal equations' after equilibrating every column
+# to unit norm) and take such a column of round-off for a direction, whose derivative
+# is then round-off divided by round-off: a free end's outward octants, which hold only
+# the end layer's particles, amplified a planar shock tube's round-off to 3e-3
+# (tests/reconstructions/test_mls_weno.py).
 NEGLIGIBLE_EXTENT = 1e-6
 
 
@@ -88,7 +90,7 @@ def sectors(x, y, z):
     sector [(s-1) pi/4, s pi/4) of its angle, found by comparisons (atan2 for each of
     ~200 neighbours cost a third of the fit); in 3D the octants
     1 + [x < 0] + 2 [y < 0] + 4 [z < 0], with a neighbour on a coordinate plane
-    (|offset| <= PLANE_TOLERANCE) in the octants on both sides. A cubic lattice puts
+    (|offset| < EDGE_TOLERANCE) in the octants on both sides. A cubic lattice puts
     many neighbours on those planes; with half-open octants round-off in their offsets,
     once particles move, picks their side and breaks the lattice's symmetries by 4e-3
     in a planar shock tube (docs/theory.md)."""
@@ -102,17 +104,15 @@ def sectors(x, y, z):
         if x < 0.0:
             return 16 if -y < -x else 32
         return 64 if -y > x else 128
-    mask = 0
-    for octant in range(8):
-        inside = True
-        for axis in range(3):
-            offset = x if axis == 0 else (y if axis == 1 else z)
-            if (octant >> axis) & 1:
-                inside = inside and offset < PLANE_TOLERANCE
-            else:
-                inside = inside and offset > -PLANE_TOLERANCE
-        if inside:
-            mask |= 1 << octant
+    # Bit s - 1 of an octant s with a negative offset along axis a is set in
+    # NEGATIVE_SIDE[a]; a clear side rules out the octants across it.
+    mask = 255
+    for axis in range(3):
+        offset = x if axis == 0 else (y if axis == 1 else z)
+        if offset >= EDGE_TOLERANCE:
+            mask &= 255 ^ NEGATIVE_SIDE[axis]
+        elif offset <= -EDGE_TOLERANCE:
+            mask &= NEGATIVE_SIDE[axis]
     return mask
 
 
@@ -309,7 +309,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
             for s in range(nstencil + 1):
                 first[s] = 0
             for k in range(count):
-                if distance[k] <= 2.0 + PLANE_TOLERANCE:
+                if distance[k] <= 2.0 + EDGE_TOLERANCE:
                     for s in range(1, nstencil):
                         first[s] += (masks[k] >> (s - 1)) & 1
             total = 0
@@ -320,7 +320,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 total += size
             first[nstencil] = total
             for k in range(count):
-                if distance[k] <= 2.0 + PLANE_TOLERANCE:
+                if distance[k] <= 2.0 + EDGE_TOLERANCE:
                     for s in range(1, nstencil):
                         if (masks[k] >> (s - 1)) & 1:
                             members[cursor[s]] = k
@@ -329,7 +329,7 @@ def weno_coefficients(positions, scale, values, n_local, neighbours, counts, wei
                 rows = 0
                 if s == 0:
                     for k in range(count):
-                        if distance[k] <= 1.0 + PLANE_TOLERANCE:
+                        if distance[k] <= 1.0 + EDGE_TOLERANCE:
                             basis(offsets[k, 0], offsets[k, 1], offsets[k, 2], rows, matrix)
                             j = neighbours[i, k]
                             for v in range(nv):

@@ -237,8 +237,14 @@ class MLSWENO(Reconstruction):
         """h_mls = sigma_mls V^(1/d), (M,)."""
         return self.sigma(dimension) * particle_spacing(volumes, dimension)
 
+    def reach(self, volumes: np.ndarray, dimension: int) -> np.ndarray:
+        """Each particle's stencil search radius, (M,): slightly beyond 2 h_mls, so that
+        the fits' closed spheres (``mls_fit.EDGE_TOLERANCE``) find every neighbour they
+        hold."""
+        return (2.0 + 2.0 * mls_fit.EDGE_TOLERANCE) * self.scale(volumes, dimension)
+
     def stencil_radius(self, volumes, dimension):
-        return (2.0 + 2.0 * mls_fit.PLANE_TOLERANCE) * float(self.scale(volumes, dimension).max())
+        return float(self.reach(volumes, dimension).max())
 
     def compiled_constants(self, equation, dimension):
         return {"DIM": dimension, "ORDER": self.parameters.order,
@@ -262,10 +268,7 @@ class MLSWENO(Reconstruction):
         dimension = positions.shape[1]
         if dimension not in self._searches:
             self._searches[dimension] = StencilSearch(dimension)
-        # Slightly beyond 2 h_mls, so that the fits' closed spheres (mls_fit.PLANE_TOLERANCE)
-        # find every neighbour they hold.
-        return self._searches[dimension](positions, (2.0 + 2.0 * mls_fit.PLANE_TOLERANCE)
-                                         * self.scale(volumes, dimension), n_local)
+        return self._searches[dimension](positions, self.reach(volumes, dimension), n_local)
 
     def coefficients(self, positions, volumes, values, n_local, weights=None, lists=None):
         """WENO coefficients (n_local, ncoef * nv) of ``values (M, nv)`` at positions (M, d)
