@@ -76,6 +76,14 @@ def extensive_totals(state) -> np.ndarray:
     return np.concatenate([extensive.sum(axis=0), [state.volumes.sum()]])
 
 
+def relative_changes(before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """``(after - before) / scale`` per total of ``extensive_totals``, ``scale`` the
+    larger of the total's magnitude and the largest total's: round-off is relative to
+    the largest (a zero momentum total moves at the round-off of the others)."""
+    scale = np.maximum(np.abs(before), np.abs(before).max())
+    return (after - before) / scale
+
+
 def front_position(x: np.ndarray, values: np.ndarray, behind: float, ahead: float) -> float:
     """Where ``values`` sampled at ``x (N,)`` last fall through ``(behind + ahead) / 2``
     going towards larger x (a shock running into the state ``ahead < behind``), by

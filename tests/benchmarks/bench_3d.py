@@ -22,6 +22,7 @@ import tempfile
 import time
 
 import numpy as np
+from bench_ader import recorded_phases
 
 SIZES = {"1e4": 1.0e4, "1e5": 1.0e5, "1e6": 1.0e6}
 SCHEMES = {"first order + RK3": ({"name": "first-order"}, "rk3"),
@@ -56,23 +57,13 @@ def run_steps(simulation, steps: int) -> None:
 def timed_steps(simulation, steps: int) -> tuple[float, dict]:
     """Seconds per step over ``steps`` steps after one untimed step, and the phases'
     seconds per step (the scheme's right-hand-side timings, or ADER's own split)."""
-    phases: dict[str, float] = {}
-    scheme_rhs = simulation.scheme.rhs
-
-    def timed_rhs(state, midpoints=None):
-        rate = scheme_rhs(state, midpoints)
-        for key, value in rate.timings.items():
-            phases[key] = phases.get(key, 0.0) + value
-        return rate
-
     run_steps(simulation, 1)
     statistics = getattr(simulation.integrator, "statistics", None)
     before = dict(statistics.timings) if statistics else {}
-    simulation.scheme.rhs = timed_rhs
-    start = time.perf_counter()
-    run_steps(simulation, steps)
-    wall = time.perf_counter() - start
-    simulation.scheme.rhs = scheme_rhs
+    with recorded_phases(simulation) as phases:
+        start = time.perf_counter()
+        run_steps(simulation, steps)
+        wall = time.perf_counter() - start
     if statistics is not None:
         phases = {k: v - before.get(k, 0.0) for k, v in statistics.timings.items()}
     return wall / steps, {k: v / steps for k, v in phases.items()}

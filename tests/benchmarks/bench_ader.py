@@ -16,8 +16,29 @@ machine vary by about 7% between runs).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import tempfile
 import time
+
+
+@contextlib.contextmanager
+def recorded_phases(simulation):
+    """The scheme's right-hand-side timings (seconds per phase), summed into the dict
+    this yields while the block runs."""
+    phases: dict[str, float] = {}
+    scheme_rhs = simulation.scheme.rhs
+
+    def timed_rhs(state, midpoints=None):
+        rate = scheme_rhs(state, midpoints)
+        for key, value in rate.timings.items():
+            phases[key] = phases.get(key, 0.0) + value
+        return rate
+
+    simulation.scheme.rhs = timed_rhs
+    try:
+        yield phases
+    finally:
+        simulation.scheme.rhs = scheme_rhs
 
 
 def run(integrator: str, t_end: float, overrides, max_steps=None) -> dict:
@@ -29,19 +50,10 @@ def run(integrator: str, t_end: float, overrides, max_steps=None) -> dict:
                   "integrator": {"name": integrator, "t_end": t_end, "max_steps": max_steps},
                   "output": {"directory": output, "progress": False}}
         simulation = Simulation.from_config(config, overrides)
-        phases: dict[str, float] = {}
-        scheme_rhs = simulation.scheme.rhs
-
-        def timed_rhs(state, midpoints=None):
-            rate = scheme_rhs(state, midpoints)
-            for key, value in rate.timings.items():
-                phases[key] = phases.get(key, 0.0) + value
-            return rate
-
-        simulation.scheme.rhs = timed_rhs
-        start = time.perf_counter()
-        simulation.run()
-        wall = time.perf_counter() - start
+        with recorded_phases(simulation) as phases:
+            start = time.perf_counter()
+            simulation.run()
+            wall = time.perf_counter() - start
         statistics = getattr(simulation.integrator, "statistics", None)
         if statistics is not None:
             phases = dict(statistics.timings)

@@ -9,7 +9,7 @@ from sphfv import Simulation
 from sphfv.core.errors import ConfigError
 from sphfv.core.interfaces import Midpoints
 from sphfv.core.norms import error_norms, observed_orders
-from sphfv.core.testing import perturbed_lattice
+from sphfv.core.testing import extensive_totals, perturbed_lattice, relative_changes
 from sphfv.timesteppers.ader import GaussLegendre
 
 # The advected polynomials: the density u0 carried by a uniform flow of velocity
@@ -164,14 +164,12 @@ def test_ader_conservative_form_conserves_mass_momentum_energy_and_volume(tmp_pa
                   **{name: rng.uniform(-0.5, 0.5, n) for name in ["vx", "vy", "vz"][:dimension]}}
     simulation = Simulation.from_particles(config(tmp_path, "conservative", True, dimension),
                                            positions, volumes, primitives)
-    extensive = lambda s: np.concatenate([(s.volumes[:, None] * s.conserved).sum(axis=0),
-                                          [s.volumes.sum()]])
-    before = extensive(simulation.state)
+    before = extensive_totals(simulation.state)
     simulation.run()
-    after = extensive(simulation.state)
+    after = extensive_totals(simulation.state)
     assert simulation.state.step == 6
-    scale = np.maximum(np.abs(before), np.abs(before).max())
-    assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
+    changes = relative_changes(before, after)
+    assert np.all(np.abs(changes) <= 1e-12), changes
 
 
 @pytest.mark.parametrize("dimension,periodic", [(2, True), (2, False), (3, True), (3, False)])

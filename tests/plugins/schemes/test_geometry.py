@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from sphfv import Simulation
-from sphfv.core.testing import extensive_totals, perturbed_lattice
+from sphfv.core.testing import extensive_totals, perturbed_lattice, relative_changes
 
 
 def config(tmp_path, periodic, dimension, *, geometry="closed", motion="lagrangian",
@@ -113,8 +113,8 @@ def test_recomputed_volumes_conserve_mass_momentum_energy(tmp_path):
     simulation.run()
     state = simulation.state
     after = extensive_totals(state)[:-1]
-    scale = np.maximum(np.abs(before), np.abs(before).max())
-    assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
+    changes = relative_changes(before, after)
+    assert np.all(np.abs(changes) <= 1e-12), changes
 
 
 # Each combination of geometry, motion, reconstruction and dimension compiles its own
@@ -140,8 +140,8 @@ def test_closed_geometry_conserves_mass_momentum_energy_and_volume(tmp_path, dim
     before = extensive_totals(simulation.state)
     simulation.run()
     after = extensive_totals(simulation.state)
-    scale = np.maximum(np.abs(before), np.abs(before).max())
-    assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
+    changes = relative_changes(before, after)
+    assert np.all(np.abs(changes) <= 1e-12), changes
 
 
 def test_closed_geometry_conserves_with_free_edges_at_rest(tmp_path):
@@ -161,8 +161,8 @@ def test_closed_geometry_conserves_with_free_edges_at_rest(tmp_path):
     velocity = simulation.primitives()[:, 1:3]
     assert edge.any() and np.abs(velocity[edge]).max() <= 1e-14
     after = extensive_totals(simulation.state)
-    scale = np.maximum(np.abs(before), np.abs(before).max())
-    assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
+    changes = relative_changes(before, after)
+    assert np.all(np.abs(changes) <= 1e-12), changes
 
 
 def shock_position(x, rho, post, right):

@@ -14,7 +14,7 @@ import pytest
 from sphfv import Simulation
 from sphfv.core.errors import ConfigError
 from sphfv.core.norms import observed_orders
-from sphfv.core.testing import extensive_totals, perturbed_lattice
+from sphfv.core.testing import extensive_totals, perturbed_lattice, relative_changes
 
 
 def config(tmp_path, dimension, scheme, *, reconstruction=None, steps=8, t_end=1.0):
@@ -62,8 +62,8 @@ def test_closed_corrected_areas_with_third_order_flux_conserve_mass_momentum_ene
     before = extensive_totals(simulation.state)
     simulation.run()
     after = extensive_totals(simulation.state)
-    scale = np.maximum(np.abs(before), np.abs(before).max())
-    assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
+    changes = relative_changes(before, after)
+    assert np.all(np.abs(changes) <= 1e-12), changes
 
 
 def test_closed_corrected_areas_with_third_order_flux_keep_a_uniform_state_uniform(tmp_path):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sphfv import Simulation
-from sphfv.core.testing import extensive_totals, perturbed_lattice
+from sphfv.core.testing import extensive_totals, perturbed_lattice, relative_changes
 
 
 def config(tmp_path, form, periodic, dimension, integrator="rk3", steps=8):
@@ -36,8 +36,8 @@ def test_conservative_form_conserves_mass_momentum_energy_and_volume(tmp_path, d
     simulation.run()
     after = extensive_totals(simulation.state)
     assert simulation.state.step == 8
-    scale = np.maximum(np.abs(before), np.abs(before).max())
-    assert np.all(np.abs(after - before) <= 1e-12 * scale), (after - before) / scale
+    changes = relative_changes(before, after)
+    assert np.all(np.abs(changes) <= 1e-12), changes
 
 
 @pytest.mark.parametrize("dimension,periodic", [(1, True), (2, True), (2, False)])
