@@ -99,8 +99,8 @@ class AlfvenWave(Case):
         amplitude: float = Field(0.1, gt=0.0, description="a: transverse B and v amplitude")
 
     def extent(self):
-        """The periodic unit interval (for the size check)."""
-        return (1.0,)
+        """The periodic unit interval, or cube (for the size check)."""
+        return (1.0,) * self.dimension
 
     @classmethod
     def defaults(cls):
@@ -110,21 +110,21 @@ class AlfvenWave(Case):
                 "integrator": {"t_end": 1.0},
                 "domain": {"periodic": True, "lower": [0.0], "upper": [1.0]}}
 
-    def _profile(self, x):
+    def _profile(self, positions, time=0.0):
         a = self.parameters.amplitude
-        phase = 2.0 * np.pi * x
-        return _state(x.shape[0], rho=1.0, p=0.1, Bx=1.0, By=a * np.sin(phase),
+        phase = 2.0 * np.pi * (positions[:, 0] - time)
+        return _state(positions.shape[0], rho=1.0, p=0.1, Bx=1.0, By=a * np.sin(phase),
                       Bz=a * np.cos(phase), vy=-a * np.sin(phase), vz=-a * np.cos(phase))
 
     def particles(self, equation):
         _require_mhd(self.name, equation)
         if equation.parameters.units != "heaviside-lorentz":
-            raise ConfigError("case alfven-wave is written in Heaviside-Lorentz units")
-        positions, volumes = _lattice(self.dx, 1.0, 1)
-        return InitialParticles(positions, volumes, self._profile(positions[:, 0]))
+            raise ConfigError(f"case {self.name} is written in Heaviside-Lorentz units")
+        positions, volumes = _lattice(self.dx, 1.0, self.dimension)
+        return InitialParticles(positions, volumes, self._profile(positions))
 
     def reference(self, equation, time, positions):
-        profile = self._profile(positions[:, 0] - time)
+        profile = self._profile(positions, time)
         return {k: np.broadcast_to(v, positions.shape[:1]) for k, v in profile.items()}
 
 
@@ -138,9 +138,6 @@ class AlfvenWave3D(AlfvenWave):
 
     name = "alfven-wave-3d"
     dimension = 3
-
-    def extent(self):
-        return (1.0, 1.0, 1.0)
 
     @classmethod
     def defaults(cls):
@@ -165,17 +162,6 @@ class AlfvenWave3D(AlfvenWave):
         return _state(positions.shape[0], rho=1.0, p=0.1,
                       **{f"B{c}": field[:, k] for k, c in enumerate("xyz")},
                       **{f"v{c}": velocity[:, k] for k, c in enumerate("xyz")})
-
-    def particles(self, equation):
-        _require_mhd(self.name, equation)
-        if equation.parameters.units != "heaviside-lorentz":
-            raise ConfigError(f"case {self.name} is written in Heaviside-Lorentz units")
-        positions, volumes = _lattice(self.dx, 1.0, 3)
-        return InitialParticles(positions, volumes, self._profile(positions))
-
-    def reference(self, equation, time, positions):
-        profile = self._profile(positions, time)
-        return {k: np.broadcast_to(v, positions.shape[:1]) for k, v in profile.items()}
 
 
 class MHDRotor(Case):

@@ -45,17 +45,19 @@ class Sod(Case):
         return {"case": {"dx": 1.0 / 400.0}, "equation": {"name": "euler", "gamma": 1.4},
                 "integrator": {"t_end": 0.2}, "domain": {"lower": [0.0], "upper": [1.0]}}
 
+    def initial_primitives(self, x):
+        """The left and right states at the positions x (K,), seen from the frame."""
+        inside = x < self.parameters.x0
+        return {"rho": np.where(inside, self.left[0], self.right[0]),
+                "vx": np.where(inside, self.left[1], self.right[1])
+                + self.parameters.frame_velocity,
+                "p": np.where(inside, self.left[2], self.right[2])}
+
     def particles(self, equation):
         count = int(round(1.0 / self.dx))
         x = (np.arange(count) + 0.5) / count
-        inside = x < self.parameters.x0
-        return InitialParticles(
-            positions=x[:, None],
-            volumes=np.full(count, 1.0 / count),
-            primitives={"rho": np.where(inside, self.left[0], self.right[0]),
-                        "vx": np.where(inside, self.left[1], self.right[1])
-                        + self.parameters.frame_velocity,
-                        "p": np.where(inside, self.left[2], self.right[2])})
+        return InitialParticles(positions=x[:, None], volumes=np.full(count, 1.0 / count),
+                                primitives=self.initial_primitives(x))
 
     def reference(self, equation, time, positions):
         shift = self.parameters.frame_velocity
@@ -91,19 +93,14 @@ class Sod3D(Sod):
         x = (np.arange(count) + 0.5) / count
         y = (np.arange(across) + 0.5) * self.WIDTH / across
         positions = np.stack(np.meshgrid(x, y, y, indexing="ij"), -1).reshape(-1, 3)
-        inside = positions[:, 0] < self.parameters.x0
         return InitialParticles(
             positions=positions,
             volumes=np.full(len(positions), self.WIDTH ** 2 / (count * across ** 2)),
-            primitives={"rho": np.where(inside, self.left[0], self.right[0]),
-                        "vx": np.where(inside, self.left[1], self.right[1])
-                        + self.parameters.frame_velocity,
-                        "vy": 0.0, "vz": 0.0,
-                        "p": np.where(inside, self.left[2], self.right[2])})
+            primitives={**self.initial_primitives(positions[:, 0]), "vy": 0.0, "vz": 0.0})
 
     def reference(self, equation, time, positions):
-        return {**super().reference(equation, time, positions), "vy": 0.0 * positions[:, 1],
-                "vz": 0.0 * positions[:, 2]}
+        at_rest = np.zeros(positions.shape[0])
+        return {**super().reference(equation, time, positions), "vy": at_rest, "vz": at_rest}
 
 
 # (rho, u, p) left of x = 0.1, between 0.1 and 0.9, right of 0.9 (Woodward & Colella,
