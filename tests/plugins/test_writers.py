@@ -99,3 +99,32 @@ def test_unphysical_run_stops_with_where_and_when_and_keeps_last_good_state(tmp_
         assert f["conserved"].shape == (200, 3)
         assert np.all(f["primitive"]["p"][()] > 0)
     assert (tmp_path / "snapshot_0000.h5").exists()
+
+
+def test_a_3d_ader_run_writes_xyz_snapshots_and_a_restart_matches_it(tmp_path):
+    # ep1-3d at dx = 0.25 (about 900 particles) with MLS-WENO M = 2 + ADER: its
+    # snapshots hold (N, 3) positions and the three velocities, the XDMF index names XYZ
+    # geometry, and a restart from the middle snapshot ends in the uninterrupted state.
+    def config(directory):
+        return {"case": {"name": "ep1-3d", "dx": 0.25},
+                "reconstruction": {"name": "mls-weno", "order": 2},
+                "integrator": {"name": "ader", "t_end": 0.1},
+                "output": {"directory": str(directory), "every": 0.05, "progress": False}}
+
+    whole = Simulation.from_config(config(tmp_path / "whole"))
+    whole.run()
+    n = whole.state.size
+    with h5py.File(tmp_path / "whole" / "snapshot_0002.h5") as f:
+        assert f["position"].shape == (n, 3) and f["conserved"].shape == (n, 5)
+        assert sorted(f["primitive"]) == ["p", "rho", "vx", "vy", "vz"]
+    root = ElementTree.parse(tmp_path / "whole" / "snapshots.xdmf").getroot()
+    assert [g.get("GeometryType") for g in root.iter("Geometry")] == ["XYZ"] * 3
+    shutil.copy(tmp_path / "whole" / "snapshot_0001.h5", tmp_path)
+    restarted = Simulation.from_snapshot(tmp_path / "snapshot_0001.h5",
+                                         [f"output.directory='{tmp_path}'"])
+    restarted.run()
+    expected, state = whole.state, restarted.state
+    assert (state.step, state.time) == (expected.step, expected.time)
+    np.testing.assert_array_equal(state.ids, expected.ids)
+    assert np.max(np.abs(state.conserved - expected.conserved)) <= 1e-12
+    assert np.max(np.abs(state.positions - expected.positions)) <= 1e-12

@@ -135,3 +135,15 @@ def test_cli_bad_input_exits_with_status_2_and_one_line(tmp_path, capsys, argume
     assert main(["convergence", str(config), *arguments, "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_a_3d_study_measures_the_planar_tube_against_the_1d_solution(tmp_path):
+    # sod-3d at dx = 0.04 and 0.02 (900 and 7,200 particles), first order, t = 0.05:
+    # the reference is the 1D exact solution at every particle's x, and the errors fall
+    # as in 1D (measured L1(rho) 2.64e-2, 1.95e-2: order 0.44; in 1D above 0.40, 0.53).
+    study = run_study({"case": {"name": "sod-3d"}, "integrator": {"t_end": 0.05}},
+                      [0.04, 0.02], output_directory=tmp_path)
+    assert [r.particles for r in study.resolutions] == [900, 7200]
+    rho = study.errors("rho", "L1")
+    assert rho[0] > rho[1] > 0
+    assert 0.3 < study.orders("rho", "L1")[1] < 1.2
