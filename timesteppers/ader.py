@@ -79,21 +79,30 @@ class SpaceTimePredictor(MidpointStates):
         self.positive = tuple(equation.primitive_variables.index(name)
                               for name in equation.positive_primitives)
 
+    def terms(self) -> tuple[np.ndarray, np.ndarray]:
+        """The monomials of the predictor that the pair loop reads: those of total degree
+        <= M among the tensor product's ``x^a y^b z^c`` (a, b, c <= M), as their spatial
+        indices ``s = a + (M+1) b + (M+1)^2 c`` (K,) and exponents (K, d). The others
+        (x^2 y, x^2 y^2, ... for M = 2) are beyond the reconstruction's degree and so
+        its order of accuracy: kept, they cost the 3D pair loop 27 terms per variable
+        instead of 10."""
+        npoints, d = self.order + 1, self.dimension
+        exponents = np.array([[(s // npoints ** a) % npoints for a in range(d)]
+                              for s in range(npoints ** d)], np.int64)
+        kept = np.flatnonzero(exponents.sum(axis=1) <= self.order)
+        return kept, exponents[kept]
+
     def layout(self, equation):
         """Predictor data per particle and time node (what
         ``space_time.predicted_midpoint_state`` reads): the row of MLS-WENO with the
         element's half-width l as the scale and, per variable, the coefficients of the
-        predictor in monomials of the centred offset ``(x - x_i(t)) / l`` (``x^a y^b``
-        at ``a + (M+1) b``)."""
-        return midpoint_layout(equation, equation.nvar * (self.order + 1) ** self.dimension)
+        predictor in the monomials ``terms`` of the centred offset ``(x - x_i(t)) / l``."""
+        return midpoint_layout(equation, equation.nvar * len(self.terms()[0]))
 
     def mirror(self, rows, signs, equation):
-        npoints, d = self.order + 1, self.dimension
-        # Spatial node s holds the coefficient of x^a y^b z^c, s = a + (M+1) b + (M+1)^2 c.
-        exponents = np.array([[(s // npoints ** a) % npoints for a in range(d)]
-                              for s in range(npoints ** d)], np.int64)
-        return mirror_midpoint_rows(rows, self.layout(equation), signs, equation, exponents,
-                                    primitive=False, blocks=npoints if self.gauss else 1)
+        return mirror_midpoint_rows(rows, self.layout(equation), signs, equation,
+                                    self.terms()[1], primitive=False,
+                                    blocks=self.order + 1 if self.gauss else 1)
 
     def compiled_constants(self, equation, dimension):
         return {"DIM": dimension, "NVAR": equation.nvar, "NPRIM": equation.nprim,
@@ -101,7 +110,15 @@ class SpaceTimePredictor(MidpointStates):
                 "BLOCK": self.layout(equation).size,
                 "NSPATIAL": (self.order + 1) ** dimension,
                 "STRIDE": tuple((self.order + 1) ** a for a in range(dimension)),
+                **self._term_constants(),
                 **self.tables}
+
+    def _term_constants(self):
+        kept, exponents = self.terms()
+        padded = np.zeros((len(kept), 3), np.int64)
+        padded[:, :self.dimension] = exponents
+        return {"NTERMS": len(kept), "TERMS": tuple(int(s) for s in kept),
+                "TERM_EXPONENTS": padded}
 
     def time_quadrature(self):
         if not self.gauss:

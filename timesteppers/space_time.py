@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit, prange
 
 from sphfv.core.threads import PARALLEL
+from sphfv.reconstructions.mls_fit import power
 from sphfv.reconstructions.mls_weno import keep_within_bounds
 
 equation = reconstruction = None
@@ -42,6 +43,11 @@ DIM = NVAR = NPRIM = ORDER = 0
 # numba's integer power has an error exit that keeps reference counting in hot loops.
 NSPATIAL = 0
 STRIDE = (1,)
+# The tensor-product monomials of total degree <= M that the pair loop reads: their
+# spatial indices and exponents (NTERMS, 3).
+NTERMS = 1
+TERMS = (0,)
+TERM_EXPONENTS = np.zeros((1, 3), np.int64)
 HAS_SOURCE = False
 GAUSS = False
 POSITIVE = (0,)
@@ -63,22 +69,19 @@ def coordinate(s, a):
 
 @njit(cache=True, inline="always")
 def monomial_sum(fields, i, first, x, y, z, out):
-    """out[v] = sum_abc C_abc,v x^a y^b z^c with the coefficients of variable v at
-    ``fields[i, first + v NSPATIAL + a + (M+1) b + (M+1)^2 c]``."""
-    npoints = ORDER + 1
+    """out[v] = sum_t C_t,v x^a_t y^b_t z^c_t over the monomials of total degree <= M
+    (``TERM_EXPONENTS[t]`` = (a_t, b_t, c_t)), the coefficients of variable v at
+    ``fields[i, first + v NTERMS + t]``."""
     for v in range(NVAR):
-        value = 0.0
-        zc = 1.0
-        for c in range(npoints if DIM > 2 else 1):
-            yb = zc
-            for b in range(npoints if DIM > 1 else 1):
-                xa = yb
-                for a in range(npoints):
-                    value += xa * fields[i, first + v * NSPATIAL + a + npoints * (b + npoints * c)]
-                    xa *= x
-                yb *= y
-            zc *= z
-        out[v] = value
+        out[v] = 0.0
+    for t in range(NTERMS):
+        monomial = power(x, TERM_EXPONENTS[t, 0])
+        if DIM > 1:
+            monomial *= power(y, TERM_EXPONENTS[t, 1])
+        if DIM > 2:
+            monomial *= power(z, TERM_EXPONENTS[t, 2])
+        for v in range(NVAR):
+            out[v] += monomial * fields[i, first + v * NTERMS + t]
 
 
 @njit(cache=True)
@@ -370,5 +373,5 @@ def predict(nodes, velocity, half_width, conserved, primitives, lower, upper, dt
                         monomials[s, v] = state[b, s, v] if GAUSS else average[s, v]
                 along_axes(MONOMIAL, monomials, scratch)
                 for v in range(NVAR):
-                    for s in range(nspatial):
-                        rows[i, first + v * nspatial + s] = monomials[s, v]
+                    for t in range(NTERMS):
+                        rows[i, first + v * NTERMS + t] = monomials[TERMS[t], v]

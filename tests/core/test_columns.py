@@ -36,7 +36,7 @@ def test_a_width_that_is_not_a_non_negative_integer_is_refused(widths):
         Columns(**widths)
 
 
-@pytest.mark.parametrize("dimension", [1, 2])
+@pytest.mark.parametrize("dimension", [1, 2, 3])
 def test_the_predictor_rows_extend_the_reconstruction_rows_by_their_coefficients(dimension):
     equation = Euler(Euler.Parameters(), dimension)
     reconstruction = MLSWENO(MLSWENO.Parameters(order=2))
@@ -44,5 +44,6 @@ def test_the_predictor_rows_extend_the_reconstruction_rows_by_their_coefficients
     mls, ader = reconstruction.layout(equation), predictor.layout(equation)
     assert mls.names == ader.names
     assert all(mls.start(name) == ader.start(name) for name in mls.names)
-    assert ader.width("coefficients") == equation.nvar * 3 ** dimension
+    # The predictor's monomials of total degree <= 2, the constant included.
+    assert ader.width("coefficients") == equation.nvar * {1: 3, 2: 6, 3: 10}[dimension]
     assert mls.width("coefficients") == equation.nvar * reconstruction.coefficient_count(dimension)

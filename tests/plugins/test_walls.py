@@ -153,7 +153,7 @@ def test_mirrored_rows_hold_the_reflected_polynomials():
     reconstruction = MLSWENO(MLSWENO.Parameters(order=3, variables="conserved"))
     predictor = SpaceTimePredictor(equation, 2, 2, gauss=False)
     for states, exponents in ((reconstruction, reconstruction.exponents(2)),
-                              (predictor, np.array([[s % 3, s // 3] for s in range(9)]))):
+                              (predictor, predictor.terms()[1])):
         layout = states.layout(equation)
         rows = rng.normal(size=(signs.shape[0], layout.size))
         mirrored = states.mirror(rows, signs, equation)

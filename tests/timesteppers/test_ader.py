@@ -95,18 +95,18 @@ def test_predictor_reproduces_the_exact_space_time_solution_of_advected_polynomi
     offsets = rng.uniform(-1.0, 1.0, (5, dimension))
     layout = predictor.layout(equation)
     block = layout.size
-    spatial = npoints ** dimension
+    _, powers = predictor.terms()
+    terms = len(powers)
     first = layout.start("coefficients")
     times = (tables["NODES"] if flux_average == "gauss" else [None])
     for b, tau in enumerate(times):
         for v in range(nvar):
-            start = b * block + first + v * spatial
-            coefficients_b = rows[:, start:start + spatial]
+            start = b * block + first + v * terms
+            coefficients_b = rows[:, start:start + terms]
             for i in range(n):
                 for xi in offsets:
-                    predicted = sum(coefficients_b[i, s] * np.prod(xi ** np.array(
-                        [(s // npoints ** a) % npoints for a in range(dimension)]))
-                        for s in range(spatial))
+                    predicted = sum(coefficients_b[i, t] * np.prod(xi ** powers[t])
+                                    for t in range(terms))
                     point = centres[i] + half_width[i] * xi
                     shift = (frame[i] - advection)
                     if tau is None:
@@ -268,7 +268,7 @@ def test_ader_midpoint_states_keep_every_positive_primitive_within_its_bounds(tm
     assert [equation.primitive_variables[k] for k in predictor.positive] == ["rho", "p"]
     state = simulation.state
     own_w = simulation.primitives(state)
-    n, spatial = state.size, (predictor.order + 1) ** state.dimension
+    n, terms = state.size, len(predictor.terms()[0])
 
     def rows(factors):
         """Predictor data: range [0.5, 2] x own value for density and pressure, and a
@@ -286,7 +286,7 @@ def test_ader_midpoint_states_keep_every_positive_primitive_within_its_bounds(tm
         q = np.empty(nvar)
         for i in range(n):
             equation.prim2cons(own_w[i] * np.asarray(factors), params, q)
-            coefficients[i, :nvar * spatial:spatial] = q
+            coefficients[i, :nvar * terms:terms] = q
         return out
 
     normal, q_out, w_out = np.ones(1), np.empty(nvar), np.empty(nprim)
