@@ -4,7 +4,8 @@ This module is a template (see ``sphfv.core.specialise``): ``DIM`` is bound per
 specialisation so the loops over coordinates unroll. ``PairSearch`` is the Python entry.
 
 Pairs are kept once (half lists): particle i's list holds local j with
-``|r_i - r_j| < support * h_ij``, ``h_ij = (h_i + h_j)/2``, found from i's own cell
+``|r_i - r_j| < support * h_ij`` (up to the margin ``INSIDE``), ``h_ij = (h_i + h_j)/2``,
+found from i's own cell
 (later entries only) and the cells within reach with a larger linear index, and every
 ghost within reach (ghosts never own a list). Each unordered
 local pair therefore appears in exactly one list.
@@ -26,6 +27,13 @@ from numba import njit, prange
 from sphfv.core.threads import PARALLEL, chunk_count
 
 DIM = 0
+# A pair within 1e-12 (relative, in r^2) of the support counts as outside, where the
+# kernel and its gradient vanish anyway: a lattice puts pairs exactly there, and the
+# offset to a periodic image, (x_k + shift) - x_i, is not exactly the negative of
+# (x_i - shift) - x_k, so round-off kept such a pair in one particle's list and not in
+# its partner's (768 one-sided pairs on sedov-3d at dx = 0.15), which made the closed
+# geometry's graph Laplacian unsymmetric and its conjugate gradients diverge.
+INSIDE = 1.0 - 1e-12
 # Cells are 1/SPAN of the reach, so a particle's candidates lie in the rows of 2 SPAN + 1
 # cells within SPAN rows of its own: with SPAN = 2 a half search in 2D tests about 50
 # candidates per particle instead of 72, the fastest of SPAN = 1, 2, 3
@@ -155,7 +163,7 @@ def _half_candidates(first, last, x, y, z, reach, index, xi, yi, zi, reach_i, ro
         # Write unconditionally and advance only on a hit: no branch to mispredict on
         # the one candidate in three that is a neighbour.
         row[min(k, cap)] = index[t]
-        k += (r2 < both * both) & (r2 > 0.0)
+        k += (r2 < both * both * INSIDE) & (r2 > 0.0)
         t += np.uint64(1)
     return k
 

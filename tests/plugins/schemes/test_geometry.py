@@ -195,3 +195,21 @@ def test_closed_geometry_puts_sods_shock_within_a_particle_spacing(tmp_path, rec
     rho = simulation.case.reference(simulation.equation, state.time, fine)["rho"]
     exact_shock = float(fine[np.nonzero(rho > 0.5 * (exact[0] + exact[1]))[0].max(), 0])
     assert abs(shock - exact_shock) <= 1.0 / count, (shock, exact_shock)
+
+
+def test_periodic_image_pairs_at_the_kernel_support_are_kept_by_neither_side(tmp_path):
+    """sedov-3d at dx = 0.15 (16^3 particles on the periodic cube): the lattice puts
+    pairs exactly at the kernel support, some through a periodic image, where round-off
+    in the image's offset kept a pair in one partner's list only (768 such pairs). The
+    closed geometry's graph Laplacian was then unsymmetric and its conjugate gradients
+    diverged (ClosureError, residual 1e7, in the first step); the search now counts
+    pairs within 1e-12 of the support as outside, and the blast conserves to round-off."""
+    simulation = Simulation.from_config(
+        {"case": {"name": "sedov-3d", "dx": 0.15}, "scheme": {"geometry": "closed"},
+         "integrator": {"name": "rk3", "max_steps": 3},
+         "output": {"directory": str(tmp_path), "every": 0, "progress": False}})
+    before = extensive_totals(simulation.state)
+    simulation.run()
+    assert simulation.state.step == 3
+    changes = relative_changes(before, extensive_totals(simulation.state))
+    assert np.all(np.abs(changes) <= 1e-12), changes
