@@ -5,8 +5,7 @@ One step from t^n to t^{n+1} = t^n + dt:
 1. the reconstruction (MLS-WENO) at t^n, once;
 2. each particle's local space-time Galerkin predictor on its element, started from the
    reconstruction at the element's Gauss–Legendre nodes (``sphfv.timesteppers.space_time``,
-   eqs. 23-38); the step dt is chosen from the signal speeds over those nodes within
-   the element's half-width of its centre;
+   eqs. 23-38); the step dt is chosen from the signal speeds over those nodes;
 3. the pair fluxes of the Vila scheme between the predictors at the midpoints, either of
    the time-averaged predictor (eq. 39, ``flux_average = "state"``, the paper's choice)
    or averaged over the Gauss–Legendre points in time (``"gauss"``); the geometry

@@ -127,8 +127,8 @@ def initial_data(fields, column, conserved, n_local, half_width, params, nodes_o
                  velocity_out, speed_out):
     """The reconstruction at t^n at the spatial nodes of every local element,
     ``nodes_out (N, NS, NVAR)``; the frame velocity v_i ``(N, DIM)``; and the largest
-    signal speed relative to the frame over the element's nodes within l of its centre
-    and the coordinate directions, ``speed_out (N,)``, from which the step is chosen."""
+    signal speed relative to the frame over the element's nodes and the coordinate
+    directions, ``speed_out (N,)``, from which the step is chosen."""
     nspatial = NSPATIAL
     chunks = min(n_local, 64)
     for c in prange(chunks):
@@ -156,13 +156,6 @@ def initial_data(fields, column, conserved, n_local, half_width, params, nodes_o
                 reconstruction.midpoint_state(fields, column, i, normal, length, params, q, w)
                 for v in range(NVAR):
                     nodes_out[i, s, v] = q[v]
-                # The pair fluxes read the predictor within l of the centre (the
-                # midpoints); the nodes beyond, towards the element's corners, are
-                # extrapolated further (to sqrt(d) 0.77 l for M = 2) and near a shock
-                # gave faster speeds than any flux sees: 15 steps against RK3's 11 on
-                # the 3D blast, 13 without them.
-                if length > half_width[i]:
-                    continue
                 for a in range(DIM):
                     for b in range(DIM):
                         normal[b] = 1.0 if a == b else 0.0

@@ -108,9 +108,10 @@ def test_gravity_changes_total_momentum_by_m_g_t_and_energy_by_its_work_to_round
 
 def test_with_ader_the_momentum_gravity_gives_converges_with_resolution(tmp_path):
     # ADER's update takes the source at the predictor's local centre states, whose
-    # total mass is not exactly M: measured 1.0e-6, 4.0e-7, 2.5e-8 at 12^2, 24^2, 48^2
-    # (orders 1.4 and 4.0; with the time step from all of the element's nodes 2.2e-6,
-    # 2.3e-7, 6.6e-8: orders 3.2 and 1.8). Over the two doublings, at least order 2.
+    # total mass is not exactly M: measured 2.2e-6, 2.3e-7, 6.6e-8 at 12^2, 24^2, 48^2
+    # (orders 3.2 and 1.8; with the time step from the nodes within l, tried, 1.0e-6,
+    # 4.0e-7, 2.5e-8: one doubling is not a reliable order). Over the two doublings, at
+    # least order 2.
     coarse, _ = momentum_and_energy_errors(tmp_path / "a", "MLS-WENO M = 2 + ADER", 12)
     fine, _ = momentum_and_energy_errors(tmp_path / "b", "MLS-WENO M = 2 + ADER", 48)
     assert coarse < 1e-5 and fine < coarse / 16

@@ -328,10 +328,9 @@ def density_wave_error_3d(tmp_path, count):
 
 
 def test_ader_m2_converges_at_second_order_on_a_smooth_3d_wave(tmp_path):
-    """12^3, 16^3, 24^3 particles. Measured L1(rho): 2.851e-2, 1.507e-2, 5.645e-3
-    (orders 2.22, 2.42; with the predictor's tensor-product terms and the step from
-    every node, 3.160e-2, 1.631e-2, 5.902e-3; 2.18 from 32^3 to 64^3,
-    docs/comparisons.md)."""
+    """12^3, 16^3, 24^3 particles. Measured L1(rho): 2.852e-2, 1.510e-2, 5.651e-3
+    (orders 2.21, 2.42; with the predictor's tensor-product terms 3.160e-2, 1.631e-2,
+    5.902e-3; 2.18 from 32^3 to 64^3, docs/comparisons.md)."""
     counts = [12, 16, 24]
     errors = [density_wave_error_3d(tmp_path, count) for count in counts]
     orders = observed_orders([1.0 / count for count in counts], errors)[1:]
