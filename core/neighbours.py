@@ -379,13 +379,13 @@ class StencilSearch(_CellSearch):
 def brute_force_pairs(positions: np.ndarray, smoothing_length: np.ndarray, n_local: int,
                       support: float) -> set[tuple[int, int]]:
     """Every pair (i local, j) within reach, each local pair once as (min, max): the
-    O(N^2) definition the cell search is tested against."""
+    O(N^2) definition the cell search is tested against (with its margin ``INSIDE``)."""
     pairs = set()
     for i in range(n_local):
         d = positions - positions[i]
-        r = np.sqrt((d * d).sum(axis=1))
+        r2 = (d * d).sum(axis=1)
         reach = support * 0.5 * (smoothing_length[i] + smoothing_length)
-        for j in np.nonzero((r < reach) & (r > 0))[0]:
+        for j in np.nonzero((r2 < reach * reach * INSIDE) & (r2 > 0))[0]:
             j = int(j)
             pairs.add((min(i, j), max(i, j)) if j < n_local else (i, j))
     return pairs
