@@ -116,8 +116,7 @@ class SpaceTimePredictor(MidpointStates):
         kept, exponents = self.terms()
         padded = np.zeros((len(kept), 3), np.int64)
         padded[:, :self.dimension] = exponents
-        return {"NTERMS": len(kept), "TERMS": tuple(int(s) for s in kept),
-                "TERM_EXPONENTS": padded}
+        return {"NTERMS": len(kept), "TERM_EXPONENTS": padded}
 
     def time_quadrature(self):
         if not self.gauss:

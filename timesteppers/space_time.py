@@ -44,9 +44,8 @@ DIM = NVAR = NPRIM = ORDER = 0
 NSPATIAL = 0
 STRIDE = (1,)
 # The tensor-product monomials of total degree <= M that the pair loop reads: their
-# spatial indices and exponents (NTERMS, 3).
+# exponents (NTERMS, 3); monomial t is the spatial index sum_a TERM_EXPONENTS[t, a] STRIDE[a].
 NTERMS = 1
-TERMS = (0,)
 TERM_EXPONENTS = np.zeros((1, 3), np.int64)
 HAS_SOURCE = False
 GAUSS = False
@@ -365,6 +364,9 @@ def predict(nodes, velocity, half_width, conserved, primitives, lower, upper, dt
                     for v in range(NVAR):
                         monomials[s, v] = state[b, s, v] if GAUSS else average[s, v]
                 along_axes(MONOMIAL, monomials, scratch)
-                for v in range(NVAR):
-                    for t in range(NTERMS):
-                        rows[i, first + v * NTERMS + t] = monomials[TERMS[t], v]
+                for t in range(NTERMS):
+                    node = 0
+                    for a in range(DIM):
+                        node += TERM_EXPONENTS[t, a] * STRIDE[a]
+                    for v in range(NVAR):
+                        rows[i, first + v * NTERMS + t] = monomials[node, v]
