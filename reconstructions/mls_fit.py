@@ -84,26 +84,39 @@ NEGLIGIBLE_EXTENT = 1e-6
 
 
 @njit(cache=True, inline="always")
+def sector(x, y):
+    """The 2D sector s = 1..8 of the angle of (x, y), [(s-1) pi/4, s pi/4), as the bit
+    s - 1, found by comparisons (atan2 for each of ~200 neighbours cost a third of the
+    fit)."""
+    if y >= 0.0:
+        if x > 0.0:
+            return 1 if y < x else 2
+        return 4 if y > -x else 8
+    if x < 0.0:
+        return 16 if -y < -x else 32
+    return 64 if -y > x else 128
+
+
+@njit(cache=True, inline="always")
 def sectors(x, y, z):
     """The one-sided stencils of a neighbour at scaled offset (x, y, z), as a bit mask
     (bit s - 1 set for stencil s = 1, 2, ...): left or right in 1D; in 2D the 45-degree
-    sector [(s-1) pi/4, s pi/4) of its angle, found by comparisons (atan2 for each of
-    ~200 neighbours cost a third of the fit); in 3D the octants
-    1 + [x < 0] + 2 [y < 0] + 4 [z < 0], with a neighbour on a coordinate plane
-    (|offset| < EDGE_TOLERANCE) in the octants on both sides. A cubic lattice puts
-    many neighbours on those planes; with half-open octants round-off in their offsets,
-    once particles move, picks their side and breaks the lattice's symmetries by 4e-3
-    in a planar shock tube (docs/theory.md)."""
+    sectors of its angle, in 3D the octants 1 + [x < 0] + 2 [y < 0] + 4 [z < 0]; a
+    neighbour within EDGE_TOLERANCE of the lines or planes between them is in the
+    stencils on both sides. Lattices put many neighbours on those lines and planes;
+    with half-open sectors round-off in their offsets, once particles move, picks their
+    side: the lattice's symmetries broke by 4e-3 in a planar shock tube in 3D, and in 2D
+    a sum in another order (the pairs of two MPI ranks) moved a reconstruction on a
+    lattice row by 3.6e-5 (docs/theory.md)."""
     if DIM == 1:
         return 1 if x < 0.0 else 2
     if DIM == 2:
-        if y >= 0.0:
-            if x > 0.0:
-                return 1 if y < x else 2
-            return 4 if y > -x else 8
-        if x < 0.0:
-            return 16 if -y < -x else 32
-        return 64 if -y > x else 128
+        # The sectors of the offset turned by the angle that moves it EDGE_TOLERANCE
+        # across a line through the origin, either way (first order in the angle: the
+        # comparisons do not see the length).
+        turn = EDGE_TOLERANCE / max(math.sqrt(x * x + y * y), EDGE_TOLERANCE)
+        return (sector(x, y) | sector(x - turn * y, y + turn * x)
+                | sector(x + turn * y, y - turn * x))
     # Bit s - 1 of an octant s with a negative offset along axis a is set in
     # NEGATIVE_SIDE[a]; a clear side rules out the octants across it.
     mask = 255

@@ -116,6 +116,29 @@ def test_a_stencil_flat_to_round_off_is_dropped_not_fitted(dimension, order):
     assert np.all(np.isfinite(fitted[1.0])) and np.abs(fitted[1.0]).max() > 0.0
 
 
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_a_lattice_reconstruction_does_not_depend_on_the_sign_of_round_off(dimension):
+    # A lattice puts neighbours exactly on the lines (2D) and planes (3D) between the
+    # one-sided stencils. Offsets of round-off size, of either sign (what sums in
+    # another order leave, as across MPI ranks), must leave each such neighbour in the
+    # stencils of both sides: with half-open sectors a lattice row's reconstruction
+    # moved by 3.6e-5 of its values in 2D.
+    rng = np.random.default_rng(dimension)
+    count = {2: 24, 3: 16}[dimension]
+    axes = np.meshgrid(*[(np.arange(count) + 0.5) / count] * dimension, indexing="ij")
+    points = np.stack(axes, -1).reshape(-1, dimension)
+    volumes = np.full(len(points), count ** -dimension)
+    values = np.sin(7 * points[:, :1]) + points[:, -1:] ** 2
+    reconstruction = MLSWENO(MLSWENO.Parameters(order=2))
+    probe = int(np.argmin(np.sum((points - 0.5 - 0.5 / count) ** 2, axis=1)))
+    first = np.concatenate([[probe], np.setdiff1d(np.arange(len(points)), [probe])])
+    exact = reconstruction.coefficients(points[first], volumes, values[first], 1)[0]
+    for _ in range(4):
+        jittered = points + rng.choice([-1.0, 1.0], points.shape) * 1e-16
+        got = reconstruction.coefficients(jittered[first], volumes, values[first], 1)[0]
+        assert np.max(np.abs(got - exact)) <= 1e-9 * np.max(np.abs(exact))
+
+
 def smooth_field(points):
     """sin(2 pi x) cos(2 pi y) cos(2 pi z), in as many of x, y, z as points have: (K, 1)."""
     value = np.sin(2 * np.pi * points[:, 0])
