@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from .config import RunConfig, load_config
+from .distributed import Halo
 from .errors import ConfigError
 from .interfaces import (Boundary, Callback, Domain, Equation, InitialParticles, Kernel,
                          Reconstruction, RiemannSolver, Scheme, TimeIntegrator, Writer)
@@ -37,8 +38,10 @@ class Components:
     callbacks: list[Callback]
 
 
-def compose(config: RunConfig, dimension: int, registry: Any) -> Components:
-    """The run's components in ``dimension`` space dimensions, from ``registry``."""
+def compose(config: RunConfig, dimension: int, registry: Any, ranks=None) -> Components:
+    """The run's components in ``dimension`` space dimensions, from ``registry``; on
+    the ``ranks`` of a distributed run (``sphfv.core.distributed.Ranks``) the boundary
+    is wrapped in the halo between them."""
     get = registry.get
     refuse_dimension(config, dimension, registry)
     refuse_unused_components(config, registry)
@@ -56,6 +59,9 @@ def compose(config: RunConfig, dimension: int, registry: Any) -> Components:
         raise ConfigError("[scheme] motion = 'eulerian' keeps the particles in place: "
                           "inflow and outflow faces need moving particles")
     boundary.prepare(equation)
+    if ranks is not None:
+        refuse_distributed(config, boundary_name)
+        boundary = Halo(boundary, ranks)
     integrator = get("integrator", config.integrator.name)(config.integrator.parameters)
     writer = get("writer", config.output.name)(config.output.parameters,
                                                config.output.directory)
@@ -63,12 +69,28 @@ def compose(config: RunConfig, dimension: int, registry: Any) -> Components:
         config.scheme.parameters, equation=equation, kernel=kernel, riemann=riemann,
         reconstruction=reconstruction, boundary=boundary, dimension=dimension)
     integrator.prepare(scheme)
-    writer.prepare()
+    if ranks is None or ranks.root:
+        writer.prepare()
     callbacks = [get("callback", name)() for name in BUILT_IN_CALLBACKS]
     callbacks += [get("callback", section.name)(section.parameters)
                   for section in config.callbacks]
     return Components(equation, kernel, riemann, reconstruction, domain, boundary,
                       integrator, writer, scheme, callbacks)
+
+
+def refuse_distributed(config: RunConfig, boundary_name: str) -> None:
+    """ConfigError for what does not run across MPI ranks yet."""
+    if boundary_name == "open":
+        raise ConfigError("inflow and outflow faces add and remove particles on one "
+                          "process only: run them without MPI")
+    if getattr(config.scheme.parameters, "geometry", None) == "closed":
+        raise ConfigError("[scheme] geometry = 'closed' solves one sparse system over all "
+                          "particles, on one process only: run it without MPI, or use "
+                          "geometry = 'kernel'")
+    if config.reconstruction.name == "hydrostatic":
+        raise ConfigError("[reconstruction] name = 'hydrostatic' moves a wall image's "
+                          "state from its source's position, which a halo image's rank "
+                          "does not hold: run it without MPI")
 
 
 def refuse_dimension(config: RunConfig, dimension: int, registry: Any) -> None:

@@ -144,6 +144,19 @@ class OutputSection(_Section):
     progress: bool = True
 
 
+class ParallelSection(BaseModel):
+    """How a run uses the machine: threads per process and, across MPI ranks, when the
+    particles are re-cut into pieces of equal count."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+    threads: int | None = Field(None, ge=1, description="numba threads per process (per "
+                                "rank under MPI); default: numba's (NUMBA_NUM_THREADS or "
+                                "the cores)")
+    imbalance: float = Field(1.1, gt=1.0, description="MPI: re-cut the Morton curve when "
+                             "the largest rank holds more than this times the mean "
+                             "particle count")
+
+
 class CallbackSection(_Section):
     name: str = Field(description="callback plugin (`sphfv plugins` lists them)")
 
@@ -162,6 +175,7 @@ class RunConfig(BaseModel):
     domain: DomainSection = DomainSection()
     output: OutputSection = OutputSection()
     limits: LimitsSection = LimitsSection()
+    parallel: ParallelSection = ParallelSection()
     # Callbacks around the time loop beyond the built-in ones, in order ([[callbacks]]).
     callbacks: list[CallbackSection] = Field(default_factory=list)
 

@@ -18,7 +18,6 @@ import numpy as np
 from . import pairs
 from .columns import Columns
 from .interfaces import Boundary, ExtendedParticles
-from .records import of_locals
 from .neighbours import PairSearch
 from .specialise import namespace, specialise
 from .threads import chunk_count
@@ -51,7 +50,7 @@ class Neighbourhood:
     def of_locals(self, values: np.ndarray) -> np.ndarray:
         """Values (N, ...) of the local particles extended to all M (a ghost takes its
         source's)."""
-        return of_locals(values, self.particles.source, self.particles.n_local)
+        return self.particles.of_locals(values)
 
 
 def neighbourhood(state, boundary: Boundary, search: PairSearch, smoothing_length: np.ndarray,

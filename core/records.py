@@ -46,9 +46,14 @@ class PairContext:
     equation: Equation
     primitives: Any
     mirror: np.ndarray | None = None
+    # The ExtendedParticles these rows are (a distributed run's halo exchanges its
+    # rows' values in of_locals); None: the plain ghosts of ``source``.
+    extended: ExtendedParticles | None = None
 
     def of_locals(self, values: np.ndarray) -> np.ndarray:
         """Per-particle ``values`` of the local particles extended to all M."""
+        if self.extended is not None:
+            return self.extended.of_locals(values)
         return of_locals(values, self.source, self.n_local)
 
 @dataclass(frozen=True)

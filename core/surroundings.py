@@ -68,6 +68,13 @@ class Boundary(Plugin):
         """What a snapshot records for this boundary (restored by ``start``)."""
         return {}
 
+    def global_maximum(self, value: float) -> float:
+        """The largest ``value`` over the ranks of a distributed run, whose halo is
+        the boundary between them (``sphfv.core.distributed.Halo``); on one process
+        ``value`` itself. A loop whose count depends on local data ends on it, so that
+        every rank runs the same collective exchanges."""
+        return value
+
 
 class Case(Plugin):
     """An initial condition with its domain, default settings and reference solution."""

@@ -45,10 +45,9 @@ class AdmissibilityStop(Callback):
         return ({"first_dt": self.first_dt} if self.first_dt is not None else {}), {}
 
     def after_step(self, run, previous, new, dt):
-        i, quantity, value = run.particle_kernels.first_inadmissible(new.volumes, new.conserved,
-                                                                     new.positions)
+        found = run.inadmissible(new)
         collapse = None
-        if i < 0 and math.isfinite(dt) and dt > 0:
+        if found is None and math.isfinite(dt) and dt > 0:
             first = self.first_dt is None
             collapse = self._collapsed_step(run.step_limit)
             if first and self.first_dt is not None:
@@ -67,19 +66,19 @@ class AdmissibilityStop(Callback):
             raise UnphysicalStateError(message, time=previous.time, step=previous.step,
                                        particle_id=particle, position=position, quantity="dt",
                                        value=step_dt, last_good=kept)
-        if i < 0:
+        if found is None:
             message = (f"time step {dt!r} at t = {previous.time:.6g} (step {previous.step}) "
                        f"is not positive and finite; last good state kept in {kept}")
             raise UnphysicalStateError(message, time=previous.time, step=previous.step,
                                        particle_id=-1, position=(), quantity="dt",
                                        value=float(dt), last_good=kept)
-        position = tuple(float(v) for v in new.positions[i])
+        particle, position, quantity, value = found
         where = ", ".join(f"{v:.6g}" for v in position)
         message = (f"unphysical state at t = {new.time:.6g} (step {new.step}): {quantity} = "
-                   f"{value:.6g} at particle {int(new.ids[i])} ({where}); last good state "
+                   f"{value:.6g} at particle {particle} ({where}); last good state "
                    f"(t = {previous.time:.6g}) kept in {kept}")
         raise UnphysicalStateError(message, time=new.time, step=new.step,
-                                   particle_id=int(new.ids[i]), position=position,
+                                   particle_id=particle, position=position,
                                    quantity=quantity, value=value, last_good=kept)
 
     def _refuse_endless(self, config, state) -> None:
@@ -175,11 +174,13 @@ class DivergenceDiagnostic(Callback):
             if divergence is None:
                 return {}, {}
             magnitude = np.sqrt(np.sum(state.conserved[:, list(columns)] ** 2, axis=1))
-            present = magnitude > 0.01 * magnitude.max() if magnitude.max() > 0 else magnitude > 0
+            largest = run.maximum(float(magnitude.max(initial=0.0)))
+            present = magnitude > 0.01 * largest if largest > 0 else magnitude > 0
             relative = h[present] * np.abs(divergence[present]) / magnitude[present]
             derived[f"div_{name}"] = divergence
-            measures[f"{name}_divergence_mean"] = float(relative.mean()) if relative.size else 0.0
-            measures[f"{name}_divergence_max"] = float(relative.max()) if relative.size else 0.0
+            count, total = run.total(np.array([relative.size, relative.sum()]))
+            measures[f"{name}_divergence_mean"] = float(total / count) if count else 0.0
+            measures[f"{name}_divergence_max"] = run.maximum(float(relative.max(initial=0.0)))
         return derived, measures
 
 
@@ -198,9 +199,9 @@ class ProgressReport(Callback):
 
     def start(self, run):
         self.active = run.reporting
+        self.t_end, self.particles = run.config.integrator.t_end, run.particle_count()
         if not self.active:
             return
-        self.t_end, self.particles = run.config.integrator.t_end, run.state.size
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.interval = 0.5 if self.tty else 10.0
         self.begin = self.last = wallclock.perf_counter()
@@ -228,7 +229,8 @@ class ProgressReport(Callback):
             return
         now = wallclock.perf_counter()
         self.stream.write(("\r" if self.tty else "") + f"done: {self.steps} steps in "
-                          f"{now - self.begin:.3g} s, {self._rate(now):.3g} particle updates/s\n")
+                          f"{now - self.begin:.3g} s on {run.processes()}, "
+                          f"{self._rate(now):.3g} particle updates/s\n")
         summary = run.integrator.summary()
         if summary:
             self.stream.write(summary + "\n")

@@ -48,11 +48,11 @@ class FirstOrder(Reconstruction):
         layout, n = self.layout(context.equation), context.n_local
         conserved = layout.block(out, "own_conserved")
         primitive = layout.block(out, "own_primitive")
-        conserved[:n] = context.conserved[:n]
-        context.primitives(context.conserved[:n], primitive[:n])
+        own = np.empty((n, primitive.shape[1]))
+        context.primitives(context.conserved[:n], own)
         # Ghosts copy their sources' rows (the scheme mirrors those of walls).
-        conserved[n:] = conserved[context.source[n:]]
-        primitive[n:] = primitive[context.source[n:]]
+        conserved[:] = context.of_locals(context.conserved[:n])
+        primitive[:] = context.of_locals(own)
 
     def mirror(self, rows, signs, equation):
         conserved, primitive = equation.mirror_factors(signs)

@@ -50,6 +50,10 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+MPI_HELP = ("run across the MPI ranks of mpiexec (implied when mpiexec starts more "
+            "than one); needs mpi4py: pip install 'sphfv[mpi]'")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="sphfv", description="Meshless particle "
                      "finite-volume schemes (Vila-Ben Moussa SPH).")
@@ -61,10 +65,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override a configuration value (repeatable)")
     run.add_argument("--no-progress", action="store_true", help="no progress line")
+    run.add_argument("--mpi", action="store_true", help=MPI_HELP)
     restart = commands.add_parser("restart", help="continue a run from a snapshot")
     restart.add_argument("snapshot")
     restart.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
     restart.add_argument("--no-progress", action="store_true")
+    restart.add_argument("--mpi", action="store_true", help=MPI_HELP)
     commands.add_parser("plugins", help="list registered plugins by kind, each with its "
                         "description, distribution and parameters (type, default, meaning)")
     commands.add_parser("cases", help="list registered cases")
@@ -204,12 +210,28 @@ def _run(simulation, progress: bool) -> int:
         path = simulation.write_snapshot(reason=str(error))
         raise Interrupted(f"{error} at t = {state.time:.6g} (step {state.step}); state kept "
                           f"in {path}: sphfv restart {path} continues", error.signal) from None
-    print(f"t = {state.time:.6g} after {state.step} steps; last snapshot {simulation.last_snapshot}")
+    if simulation.ranks is None or simulation.ranks.root:
+        print(f"t = {state.time:.6g} after {state.step} steps; last snapshot "
+              f"{simulation.last_snapshot}")
     return 0
 
 
 def main(argv=None) -> int:
     arguments = _parser().parse_args(argv)
+    status = _main(arguments)
+    if status == 0:
+        return status
+    from ..distributed import launched_ranks, world
+
+    if launched_ranks() > 1:
+        # A rank that fails alone would leave the others waiting in an exchange: the
+        # whole run stops, with this rank's message above and its status.
+        sys.stderr.flush()
+        world().abort(status)
+    return status
+
+
+def _main(arguments) -> int:
     try:
         return _command(arguments)
     except KeyboardInterrupt:
@@ -247,11 +269,14 @@ def main(argv=None) -> int:
 def _command(arguments) -> int:
     """Run one parsed command; its exit status."""
     if arguments.command in ("run", "restart"):
+        from ..distributed import world
         from ..simulation import Simulation
+        ranks = world(required=arguments.mpi)
         if arguments.command == "run":
-            simulation = Simulation.from_config(arguments.config, arguments.set)
+            simulation = Simulation.from_config(arguments.config, arguments.set, ranks=ranks)
         else:
-            simulation = Simulation.from_snapshot(arguments.snapshot, arguments.set)
+            simulation = Simulation.from_snapshot(arguments.snapshot, arguments.set,
+                                                  ranks=ranks)
         progress = simulation.config.output.progress and not arguments.no_progress
         return _run(simulation, progress)
     if arguments.command == "plugins":

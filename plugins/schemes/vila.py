@@ -238,7 +238,7 @@ class Vila(ReconstructingScheme):
         no_pairs = np.empty((0, 0), np.int64)
         context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, ext.source,
                               no_pairs, np.empty(0, np.int64), self.equation,
-                              self.particles.primitives, ext.mirror)
+                              self.particles.primitives, ext.mirror, ext)
         self.reconstruction.prepare(context, columns.block(fields, "reconstruction"))
         self._mirror(columns.block(fields, "reconstruction"), ext, self.reconstruction)
         return Reconstructed(ext, fields, column)
@@ -389,7 +389,8 @@ class Vila(ReconstructingScheme):
             return
         for _ in range(VOLUME_ITERATIONS):
             volumes = self.kernel_volumes(state)
-            change = float(np.max(np.abs(volumes / state.volumes - 1.0), initial=0.0))
+            change = self.boundary.global_maximum(
+                float(np.max(np.abs(volumes / state.volumes - 1.0), initial=0.0)))
             state.volumes = volumes
             if change <= VOLUME_TOLERANCE:
                 return
@@ -444,7 +445,7 @@ class Vila(ReconstructingScheme):
             context = PairContext(ext.positions, ext.volumes, ext.conserved,
                                   hood.smoothing_length, n, ext.source, hood.neighbours,
                                   hood.counts, self.equation, self.particles.primitives,
-                                  ext.mirror)
+                                  ext.mirror, ext)
             self.reconstruction.prepare(context, fluxes.block(fields, "reconstruction"))
         else:
             fluxes.block(fields, "reconstruction")[:] = hood.of_locals(midpoints.rows)

@@ -1,0 +1,301 @@
+"""Runs across MPI ranks (mpi4py): domain decomposition along a Morton curve, halos
+through the boundary's ghosts, and the reductions a time loop needs.
+
+Each rank owns the particles whose Morton keys (in a box fixed for the run) fall in
+its contiguous piece of the curve; the pieces hold equal particle counts when cut
+(:class:`Decomposition`). A right-hand side sees the remote particles within its
+margin as ghosts (:class:`Halo`, wrapping the run's boundary): positions, volumes and
+conserved variables travel with the ghosts, and every per-particle quantity a scheme
+extends from its locals to its ghosts (``ExtendedParticles.of_locals``: reconstruction
+coefficients, the ADER predictor, corrected areas) is exchanged for the halo rows in
+the same call. Pairs of a local and a halo particle are summed by both owners, as
+pairs with periodic images are (docs/theory.md, "Runs across ranks").
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .errors import ConfigError
+from .records import ExtendedParticles
+from .state import ParticleState
+from .surroundings import Boundary
+
+# Environment variables by which MPI launchers (MPICH's hydra, PMIx, Open MPI, Slurm)
+# tell a process how many ranks it runs among.
+LAUNCHER_SIZE_VARIABLES = ("PMI_SIZE", "PMIX_SIZE", "OMPI_COMM_WORLD_SIZE", "SLURM_NTASKS")
+
+INSTALL_HINT = "install it with pip install 'sphfv[mpi]' (mpich and mpi4py)"
+
+
+def launched_ranks() -> int:
+    """The number of ranks an MPI launcher started this process among (1 if none)."""
+    for name in LAUNCHER_SIZE_VARIABLES:
+        value = os.environ.get(name, "")
+        if value.isdigit():
+            return int(value)
+    return 1
+
+
+def world(required: bool = False) -> "Ranks | None":
+    """The ranks of this process: MPI's world communicator when an MPI launcher started
+    more than one process, or when ``required`` (``sphfv run --mpi``); None for a
+    serial run. ConfigError when MPI is asked for and mpi4py cannot be imported."""
+    launched = launched_ranks()
+    if launched <= 1 and not required:
+        return None
+    try:
+        from mpi4py import MPI
+    except ImportError:
+        why = (f"this process was started by an MPI launcher among {launched} ranks"
+               if launched > 1 else "--mpi was given")
+        raise ConfigError(f"{why}, but mpi4py is not installed: {INSTALL_HINT}") from None
+    return Ranks(MPI.COMM_WORLD)
+
+
+class Ranks:
+    """The processes of a run: ``rank`` of ``size``, and the collective operations the
+    core uses (every rank must call each of them, in the same order)."""
+
+    def __init__(self, comm):
+        from mpi4py import MPI
+
+        self.comm, self._mpi = comm, MPI
+        self.rank, self.size = comm.Get_rank(), comm.Get_size()
+
+    @property
+    def root(self) -> bool:
+        return self.rank == 0
+
+    def maximum(self, value: float) -> float:
+        return self.comm.allreduce(float(value), op=self._mpi.MAX)
+
+    def minimum(self, value: float) -> float:
+        return self.comm.allreduce(float(value), op=self._mpi.MIN)
+
+    def total(self, values):
+        """The sum over the ranks of a number or an array (every rank the same shape)."""
+        if np.isscalar(values):
+            return self.comm.allreduce(values, op=self._mpi.SUM)
+        values = np.ascontiguousarray(values)
+        out = np.empty_like(values)
+        self.comm.Allreduce(values, out, op=self._mpi.SUM)
+        return out
+
+    def allgather(self, value) -> list:
+        return self.comm.allgather(value)
+
+    def exchange(self, outgoing: list) -> list:
+        """``outgoing[r]`` to rank r; returns what each rank sent to this one."""
+        return self.comm.alltoall(outgoing)
+
+    def broadcast(self, value):
+        return self.comm.bcast(value, root=0)
+
+    def abort(self, status: int) -> None:
+        self.comm.Abort(status)
+
+
+# Bits of a Morton key per axis: 62 bits in all, so that keys and the cut points one
+# past the last key fit in int64.
+KEY_BITS = {1: 62, 2: 31, 3: 20}
+
+
+@njit(cache=True)
+def morton_keys(positions, lower, length, bits):
+    """Morton keys (N,) int64 of ``positions (N, d)`` in the box ``lower + [0, length]``
+    (positions outside are clamped to it), ``bits`` per axis, axis 0 the lowest bit."""
+    n, d = positions.shape
+    cells = np.int64(1) << bits
+    keys = np.zeros(n, np.int64)
+    for i in range(n):
+        key = np.int64(0)
+        for a in range(d):
+            # Clamped as a float first: a particle far outside would overflow int64.
+            x = min(max((positions[i, a] - lower[a]) / length[a] * cells, 0.0), cells - 1.0)
+            cell = np.int64(x)
+            for b in range(bits):
+                key |= ((cell >> b) & 1) << (b * d + a)
+        keys[i] = key
+    return keys
+
+
+@dataclass
+class Decomposition:
+    """The run's pieces of the Morton curve of the box ``lower .. upper``: rank r owns
+    the keys in ``[cuts[r - 1], cuts[r])``; re-cut to equal counts when the largest
+    rank holds more than ``imbalance`` times the mean."""
+
+    ranks: Ranks
+    lower: np.ndarray
+    upper: np.ndarray
+    imbalance: float
+    cuts: np.ndarray | None = None
+    recuts: int = 0
+
+    def keys(self, positions: np.ndarray) -> np.ndarray:
+        d = positions.shape[1]
+        length = np.where(self.upper > self.lower, self.upper - self.lower, 1.0)
+        return morton_keys(np.ascontiguousarray(positions), self.lower, length, KEY_BITS[d])
+
+    def _cut(self, keys: np.ndarray) -> np.ndarray:
+        """Cut points that give each rank an equal share of the particles: for each
+        k < R, the smallest key c_k with at least k N / R particles below it
+        (bisection on the key, one reduction per bit)."""
+        size = self.ranks.size
+        ordered = np.sort(keys)
+        total = self.ranks.total(ordered.size)
+        target = np.arange(1, size) * total / size
+        low = np.zeros(size - 1, np.int64)
+        high = np.full(size - 1, np.int64(1) << 62)
+        while np.any(low < high):
+            middle = low + (high - low) // 2
+            below = self.ranks.total(np.searchsorted(ordered, middle, side="left"))
+            enough = below >= target
+            high = np.where(enough, middle, high)
+            low = np.where(enough, low, middle + 1)
+        self.recuts += 1
+        return low
+
+    def migrate(self, state: ParticleState) -> ParticleState:
+        """``state``'s particles sent to the ranks that own them (collective; a new
+        state, each rank's particles in the order received); the curve is re-cut first
+        if the counts it would give are out of balance."""
+        keys = self.keys(state.positions)
+        size = self.ranks.size
+        if self.cuts is None:
+            self.cuts = self._cut(keys)
+        owners = np.searchsorted(self.cuts, keys, side="right")
+        counts = self.ranks.total(np.bincount(owners, minlength=size))
+        if counts.max() > self.imbalance * counts.mean():
+            self.cuts = self._cut(keys)
+            owners = np.searchsorted(self.cuts, keys, side="right")
+        me = self.ranks.rank
+        order = np.argsort(owners, kind="stable")
+        starts = np.searchsorted(owners[order], np.arange(size + 1))
+        pieces = [order[starts[r]:starts[r + 1]] for r in range(size)]
+        # What stays is not sent to itself: only the particles that move travel.
+        outgoing = [None if r == me else (state.positions[rows], state.volumes[rows],
+                                          state.conserved[rows], state.ids[rows])
+                    for r, rows in enumerate(pieces)]
+        incoming = self.ranks.exchange(outgoing)
+        stay = pieces[me]
+        incoming[me] = (state.positions[stay], state.volumes[stay], state.conserved[stay],
+                        state.ids[stay])
+        return ParticleState(*(np.concatenate([part[k] for part in incoming])
+                               for k in range(4)), state.time, state.step)
+
+    def distribute(self, state: ParticleState) -> ParticleState:
+        """This rank's piece of a ``state`` every rank holds whole (a case's initial
+        particles, a snapshot read for restart)."""
+        n = state.size
+        part = slice(self.ranks.rank * n // self.ranks.size,
+                     (self.ranks.rank + 1) * n // self.ranks.size)
+        return self.migrate(ParticleState(state.positions[part], state.volumes[part],
+                                          state.conserved[part], state.ids[part],
+                                          state.time, state.step))
+
+
+def decomposition_box(domain, state: ParticleState) -> tuple[np.ndarray, np.ndarray]:
+    """The box the Morton keys are taken in: the domain's, or the bounding box of the
+    initial particles where the domain gives none."""
+    if domain.lower is not None and domain.upper is not None:
+        return np.asarray(domain.lower, float), np.asarray(domain.upper, float)
+    return state.positions.min(axis=0), state.positions.max(axis=0)
+
+
+@dataclass
+class HaloParticles(ExtendedParticles):
+    """Locals, their own boundary's ghosts, then the halo: the remote ranks' locals and
+    ghosts within the margin of this rank's particles. A halo row has no local source
+    (``source`` -1); its per-particle data come from its owner in :meth:`of_locals`."""
+
+    ranks: Ranks | None = None
+    # Per remote rank, the local particles whose values it receives, in its halo's order.
+    sends: list | None = None
+    # The rows of the locals and the own ghosts (the halo follows them).
+    own_rows: int = 0
+
+    def of_locals(self, values: np.ndarray) -> np.ndarray:
+        own = values[self.source[:self.own_rows]]
+        received = self.ranks.exchange([values[rows] for rows in self.sends])
+        return np.concatenate([own, *received])
+
+
+class Halo(Boundary):
+    """The run's boundary on one rank of a distributed run: its ghosts of the local
+    particles, then the remote particles (and their ghosts) within the margin of the
+    local ones' bounding box. The margin is the largest any rank asks for."""
+
+    def __init__(self, inner: Boundary, ranks: Ranks):
+        super().__init__(None, inner.domain)
+        self.inner, self.ranks = inner, ranks
+        self.name, self.mirrors = inner.name, inner.mirrors
+
+    def extend(self, positions, volumes, conserved, margin):
+        ranks = self.ranks
+        margin = ranks.maximum(margin)
+        own = self.inner.extend(positions, volumes, conserved, margin)
+        n, d = own.n_local, positions.shape[1]
+        local = own.positions[:n]
+        box = ((local.min(axis=0), local.max(axis=0)) if n else
+               (np.full(d, np.inf), np.full(d, -np.inf)))
+        boxes = ranks.allgather(box)
+        rows, outgoing = [], []
+        for r, (low, high) in enumerate(boxes):
+            inside = (np.flatnonzero(np.all((own.positions >= low - margin)
+                                            & (own.positions <= high + margin), axis=1))
+                      if r != ranks.rank else np.empty(0, np.int64))
+            rows.append(own.source[inside])
+            outgoing.append((own.positions[inside], own.volumes[inside],
+                             own.conserved[inside],
+                             None if own.mirror is None else own.mirror[inside]))
+        incoming = ranks.exchange(outgoing)
+        halo = sum(part[1].size for part in incoming)
+        mirror = None
+        if own.mirror is not None:
+            mirror = np.concatenate([own.mirror, *[part[3] for part in incoming]])
+        return HaloParticles(
+            np.concatenate([own.positions, *[part[0] for part in incoming]]),
+            np.concatenate([own.volumes, *[part[1] for part in incoming]]),
+            np.concatenate([own.conserved, *[part[2] for part in incoming]]),
+            np.concatenate([own.source, np.full(halo, -1, np.int64)]), n, mirror,
+            ranks=ranks, sends=rows, own_rows=own.source.size)
+
+    def prepare(self, equation):
+        self.inner.prepare(equation)
+
+    def wrap(self, positions):
+        self.inner.wrap(positions)
+
+    def start(self, state, case, attributes, *, reach, evaluations):
+        return self.inner.start(state, case, attributes, reach=reach, evaluations=evaluations)
+
+    def initial_volumes(self, state):
+        self.inner.initial_volumes(state)
+
+    def update(self, previous, new, dt):
+        return self.inner.update(previous, new, dt)
+
+    def attributes(self):
+        return self.inner.attributes()
+
+    def global_maximum(self, value):
+        return self.ranks.maximum(value)
+
+
+def gather_state(ranks: Ranks, state: ParticleState, *extra: np.ndarray):
+    """The whole state (and per-particle ``extra`` arrays) on every rank, in the order
+    of the particles' ids: the layout of a serial run's state sorted by id."""
+    parts = ranks.allgather((state.positions, state.volumes, state.conserved, state.ids,
+                             *extra))
+    ids = np.concatenate([part[3] for part in parts])
+    order = np.argsort(ids, kind="stable")
+    columns = [np.concatenate([part[k] for part in parts])[order] for k in range(len(parts[0]))]
+    whole = ParticleState(columns[0], columns[1], columns[2], columns[3], state.time,
+                          state.step)
+    return whole, columns[4:]

@@ -1,0 +1,218 @@
+"""Runs across MPI ranks (core/distributed.py): the same run on 1, 2 and 3 ranks ends
+in the same state, particles and ids survive migration, restarts cross rank counts,
+and a missing MPI is refused in one line.
+
+The MPI runs are subprocesses of ``mpiexec`` (pip install 'sphfv[mpi]'); without it
+they are skipped, except under CI, which installs it and where they must run."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from importlib.util import find_spec
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from sphfv.core.app.cli import main
+from sphfv.core.distributed import KEY_BITS, launched_ranks, morton_keys, world
+from sphfv.core.errors import ConfigError
+
+
+def _mpi_available() -> bool:
+    return shutil.which("mpiexec") is not None and find_spec("mpi4py") is not None
+
+
+needs_mpi = pytest.mark.skipif(not _mpi_available() and not os.environ.get("CI"),
+                               reason="mpiexec or mpi4py not installed (pip install "
+                                      "'sphfv[mpi]'); CI installs them")
+
+
+def _launch(ranks: int, *arguments: str, check: bool = True) -> subprocess.CompletedProcess:
+    command = ["mpiexec", "-n", str(ranks), sys.executable, "-m", "sphfv.core.app.cli",
+               *arguments]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    if check and result.returncode != 0:
+        raise AssertionError(f"{' '.join(command)} exited {result.returncode}:\n"
+                             f"{result.stderr}")
+    return result
+
+
+def _serial(*arguments: str) -> None:
+    assert main(list(arguments)) == 0
+
+
+def _final(directory: Path) -> dict[str, np.ndarray]:
+    """The last snapshot's per-particle arrays, in the order of the particle ids."""
+    path = sorted(directory.glob("snapshot_*.h5"))[-1]
+    with h5py.File(path, "r") as f:
+        order = np.argsort(f["id"][()])
+        data = {name: f[name][()][order] for name in ("id", "position", "volume",
+                                                         "conserved")}
+        data["attributes"] = dict(f.attrs)
+    return data
+
+
+def _relative_difference(a, b) -> float:
+    return max(float(np.max(np.abs(a[k] - b[k])) / np.max(np.abs(a[k])))
+               for k in ("position", "volume", "conserved"))
+
+
+SCHEMES = {
+    "first-order": [],
+    "rk-weno-2": ["reconstruction.name=mls-weno", "reconstruction.order=2"],
+    "ader-weno-2": ["reconstruction.name=mls-weno", "reconstruction.order=2",
+                    "integrator.name=ader"],
+}
+CASES = {
+    # EP1 with free edges (a disc of particles) and on the periodic square, the
+    # weakly compressible vortex: blast waves move particles across the ranks' cuts.
+    "ep1": ["case.name=ep1", "case.dx=0.1", "integrator.t_end=0.15"],
+    "ep1-periodic": ["case.name=ep1-periodic", "case.dx=0.12", "integrator.t_end=0.15"],
+    "vortex": ["case.name=vortex", "case.dx=0.2", "integrator.t_end=0.3"],
+}
+
+
+def _sets(*groups) -> list[str]:
+    return [item for group in groups for value in group for item in ("--set", value)]
+
+
+@needs_mpi
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("case", CASES)
+def test_one_two_and_three_ranks_end_in_the_same_state(tmp_path, scheme, case):
+    common = ["integrator.name=rk3", *CASES[case], *SCHEMES[scheme], "output.progress=false"]
+    config = tmp_path / "run.toml"
+    config.write_text('[integrator]\nname = "rk3"\nt_end = 0.1\n')
+    _serial("run", str(config), *_sets(common, [f"output.directory={tmp_path / 'r1'}"]))
+    one = _final(tmp_path / "r1")
+    for ranks in (2, 3):
+        _launch(ranks, "run", str(config),
+                *_sets(common, [f"output.directory={tmp_path / f'r{ranks}'}"]))
+        many = _final(tmp_path / f"r{ranks}")
+        np.testing.assert_array_equal(many["id"], one["id"])
+        assert many["attributes"]["step"] == one["attributes"]["step"] > 1
+        assert many["attributes"]["ranks"] == ranks
+        assert _relative_difference(one, many) < 1e-12, (ranks, _relative_difference(one, many))
+
+
+@needs_mpi
+def test_a_restart_crosses_rank_counts_both_ways(tmp_path):
+    common = ["integrator.name=rk3", *CASES["ep1"], *SCHEMES["rk-weno-2"],
+              "output.progress=false", "output.every=0.05"]
+    config = tmp_path / "run.toml"
+    config.write_text('[integrator]\nname = "rk3"\nt_end = 0.1\n')
+    _serial("run", str(config), *_sets(common, [f"output.directory={tmp_path / 'whole'}"]))
+    whole = _final(tmp_path / "whole")
+    _launch(2, "run", str(config), *_sets(common, [f"output.directory={tmp_path / 'two'}"]))
+    # One rank's mid-run snapshot continued on two ranks, and two ranks' on one.
+    _launch(2, "restart", str(tmp_path / "whole" / "snapshot_0001.h5"),
+            "--set", f"output.directory={tmp_path / 'one_to_two'}")
+    _serial("restart", str(tmp_path / "two" / "snapshot_0001.h5"),
+            "--set", f"output.directory={tmp_path / 'two_to_one'}")
+    for name in ("one_to_two", "two_to_one"):
+        continued = _final(tmp_path / name)
+        np.testing.assert_array_equal(continued["id"], whole["id"])
+        assert continued["attributes"]["time"] == pytest.approx(whole["attributes"]["time"])
+        assert _relative_difference(whole, continued) < 1e-12, name
+
+
+MIGRATION_SCRIPT = """
+import sys
+import numpy as np
+from sphfv.core.distributed import Decomposition, world
+from sphfv.core.state import ParticleState
+
+ranks = world(required=True)
+rng = np.random.default_rng(ranks.rank)
+n = 500 + 300 * ranks.rank
+ids = np.arange(n) + 10000 * ranks.rank
+state = ParticleState(rng.random((n, 2)), np.full(n, 0.5), rng.random((n, 3)), ids)
+decomposition = Decomposition(ranks, np.zeros(2), np.ones(2), imbalance=1.05)
+before = ranks.allgather((state.ids, state.conserved))
+for _ in range(3):
+    state = decomposition.migrate(state)
+    state.positions = (state.positions + 0.2 * rng.random(state.positions.shape)) % 1.0
+state = decomposition.migrate(state)
+keys = decomposition.keys(state.positions)
+owner = np.searchsorted(decomposition.cuts, keys, side="right")
+after = ranks.allgather((state.ids, state.conserved, state.size))
+if ranks.root:
+    ids0 = np.concatenate([b[0] for b in before]); q0 = np.concatenate([b[1] for b in before])
+    ids1 = np.concatenate([a[0] for a in after]); q1 = np.concatenate([a[1] for a in after])
+    o0, o1 = np.argsort(ids0), np.argsort(ids1)
+    counts = [a[2] for a in after]
+    print(f"same ids {int(np.array_equal(ids0[o0], ids1[o1]))}", flush=True)
+    print(f"same data {int(np.array_equal(q0[o0], q1[o1]))}", flush=True)
+    print(f"imbalance {max(counts) / np.mean(counts)}", flush=True)
+print(f"owned {int(np.all(owner == ranks.rank))}", flush=True)
+"""
+
+
+@needs_mpi
+def test_migration_keeps_every_particle_and_id_and_balances_the_counts(tmp_path):
+    script = tmp_path / "migrate.py"
+    script.write_text(MIGRATION_SCRIPT)
+    result = subprocess.run(["mpiexec", "-n", "3", sys.executable, str(script)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    output = result.stdout
+    assert "same ids 1" in output and "same data 1" in output, output
+    # Cut to equal counts at the start (ranks held 500, 800 and 1100), re-cut when the
+    # moves unbalance them beyond 1.05: within it, up to one particle of rounding.
+    imbalance = float(re.search(r"imbalance (\S+)", output).group(1))
+    assert imbalance <= 1.05 + 3 / 2400
+    assert output.count("owned 1") == 3, output
+
+
+@needs_mpi
+def test_bad_input_under_mpiexec_is_one_line_and_status_2(tmp_path):
+    result = _launch(2, "run", str(tmp_path / "missing.toml"), check=False)
+    assert result.returncode == 2, result.stderr
+    assert "missing.toml" in result.stderr
+
+
+@needs_mpi
+def test_what_runs_on_one_process_only_is_refused_under_mpi(tmp_path):
+    config = tmp_path / "run.toml"
+    config.write_text('[case]\nname = "sedov"\ndx = 0.2\n[scheme]\ngeometry = "closed"\n'
+                      '[integrator]\nname = "rk3"\nt_end = 0.01\n')
+    result = _launch(2, "run", str(config), check=False)
+    assert result.returncode == 2
+    assert "geometry = 'closed'" in result.stderr
+
+
+def test_morton_keys_interleave_the_axes_and_clamp_outside_the_box():
+    cells = 1 << KEY_BITS[2]
+    corner = np.array([[0.0, 0.0], [1.0 / cells, 0.0], [0.0, 1.0 / cells],
+                       [1.0 / cells, 1.0 / cells], [-5.0, 2.0], [1e300, -1e300]])
+    keys = morton_keys(corner, np.zeros(2), np.ones(2), KEY_BITS[2])
+    assert list(keys[:4]) == [0, 1, 2, 3]
+    # Outside the box: clamped to its edge cells (x below, y above; x above, y below).
+    assert keys[4] == morton_keys(np.array([[0.0, 1.0]]), np.zeros(2), np.ones(2),
+                                  KEY_BITS[2])[0]
+    assert keys[5] == morton_keys(np.array([[1.0, 0.0]]), np.zeros(2), np.ones(2),
+                                  KEY_BITS[2])[0]
+    assert keys.max() < 1 << 62
+
+
+def test_a_launcher_without_mpi4py_is_refused_in_one_line(monkeypatch, capsys, tmp_path):
+    monkeypatch.setitem(sys.modules, "mpi4py", None)
+    monkeypatch.setenv("PMI_SIZE", "2")
+    assert launched_ranks() == 2
+    with pytest.raises(ConfigError, match=r"among 2 ranks, but mpi4py is not installed"):
+        world()
+    monkeypatch.delenv("PMI_SIZE")
+    for name in ("PMIX_SIZE", "OMPI_COMM_WORLD_SIZE", "SLURM_NTASKS"):
+        monkeypatch.delenv(name, raising=False)
+    assert world() is None
+    config = tmp_path / "run.toml"
+    config.write_text('[case]\nname = "sod"\n[integrator]\nname = "rk3"\nt_end = 0.01\n')
+    assert main(["run", str(config), "--mpi"]) == 2
+    error = capsys.readouterr().err.strip().split("\n")
+    assert len(error) == 1 and "--mpi was given, but mpi4py is not installed" in error[0]
