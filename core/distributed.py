@@ -66,6 +66,8 @@ class Ranks:
 
         self.comm, self._mpi = comm, MPI
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
+        # The bytes of the arrays this rank sent to others (tests/benchmarks/bench_mpi.py).
+        self.sent_bytes = 0
 
     @property
     def root(self) -> bool:
@@ -90,7 +92,10 @@ class Ranks:
         return self.comm.allgather(value)
 
     def exchange(self, outgoing: list) -> list:
-        """``outgoing[r]`` to rank r; returns what each rank sent to this one."""
+        """``outgoing[r]`` to rank r (arrays, tuples of arrays or None); returns what
+        each rank sent to this one."""
+        self.sent_bytes += sum(_array_bytes(item) for r, item in enumerate(outgoing)
+                               if r != self.rank)
         return self.comm.alltoall(outgoing)
 
     def broadcast(self, value):
@@ -98,6 +103,14 @@ class Ranks:
 
     def abort(self, status: int) -> None:
         self.comm.Abort(status)
+
+
+def _array_bytes(item) -> int:
+    if isinstance(item, np.ndarray):
+        return item.nbytes
+    if isinstance(item, tuple):
+        return sum(_array_bytes(part) for part in item)
+    return 0
 
 
 # Bits of a Morton key per axis: 62 bits in all, so that keys and the cut points one
@@ -208,11 +221,17 @@ def decomposition_box(domain, state: ParticleState) -> tuple[np.ndarray, np.ndar
     return state.positions.min(axis=0), state.positions.max(axis=0)
 
 
+# The source of a halo row (HaloParticles).
+HALO_SOURCE = np.iinfo(np.int64).max
+
+
 @dataclass
 class HaloParticles(ExtendedParticles):
     """Locals, their own boundary's ghosts, then the halo: the remote ranks' locals and
-    ghosts within the margin of this rank's particles. A halo row has no local source
-    (``source`` -1); its per-particle data come from its owner in :meth:`of_locals`."""
+    ghosts within the margin of this rank's particles. A halo row has no local source:
+    its ``source`` is HALO_SOURCE, past every array's end, so that indexing a local
+    array with it fails loudly; its per-particle data come from its owner in
+    :meth:`of_locals`."""
 
     ranks: Ranks | None = None
     # Per remote rank, the local particles whose values it receives, in its halo's order.
@@ -235,6 +254,8 @@ class Halo(Boundary):
         super().__init__(None, inner.domain)
         self.inner, self.ranks = inner, ranks
         self.name, self.mirrors = inner.name, inner.mirrors
+        # Halo rows of the last extension (tests/benchmarks/bench_mpi.py).
+        self.halo_rows = 0
 
     def extend(self, positions, volumes, conserved, margin):
         ranks = self.ranks
@@ -255,7 +276,7 @@ class Halo(Boundary):
                              own.conserved[inside],
                              None if own.mirror is None else own.mirror[inside]))
         incoming = ranks.exchange(outgoing)
-        halo = sum(part[1].size for part in incoming)
+        halo = self.halo_rows = sum(part[1].size for part in incoming)
         mirror = None
         if own.mirror is not None:
             mirror = np.concatenate([own.mirror, *[part[3] for part in incoming]])
@@ -263,7 +284,7 @@ class Halo(Boundary):
             np.concatenate([own.positions, *[part[0] for part in incoming]]),
             np.concatenate([own.volumes, *[part[1] for part in incoming]]),
             np.concatenate([own.conserved, *[part[2] for part in incoming]]),
-            np.concatenate([own.source, np.full(halo, -1, np.int64)]), n, mirror,
+            np.concatenate([own.source, np.full(halo, HALO_SOURCE, np.int64)]), n, mirror,
             ranks=ranks, sends=rows, own_rows=own.source.size)
 
     def prepare(self, equation):

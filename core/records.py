@@ -81,7 +81,9 @@ class Domain:
 class ExtendedParticles:
     """Local particles followed by ghosts: arrays of length M = N + G.
 
-    ``source (M,)`` gives the local particle each entry copies (itself for locals).
+    ``source (M,)`` gives the local particle each entry copies (itself for locals);
+    across MPI ranks a halo entry has none (``sphfv.core.distributed.HALO_SOURCE``),
+    so per-particle data are extended with :meth:`of_locals`, never by ``source``.
     ``mirror (M, d)``, when a boundary makes mirror images (walls): -1 along each axis
     the entry is reflected across, else 1; its conserved variables are mirrored so
     already, and per-particle data taken from its source must be (``mirrored``).

@@ -179,10 +179,12 @@ class _SignalStop(Callback):
         self.received: int | None = None
 
     def after_step(self, run, previous, new, dt):
-        if self.received is not None:
+        # Across MPI ranks the signal reaches each rank in its own step: all stop at
+        # the end of the step in which the first one saw it.
+        received = int(run.maximum(-1 if self.received is None else self.received))
+        if received >= 0:
             run.state = new
-            raise Interrupted(f"interrupted by {signal.Signals(self.received).name}",
-                              self.received)
+            raise Interrupted(f"interrupted by {signal.Signals(received).name}", received)
 
 
 @contextlib.contextmanager

@@ -279,7 +279,7 @@ class StandardSPH(Scheme):
                                          np.empty((n, self.dimension)), np.empty(n),
                                          np.empty((n, self.equation.nvar)))
         if m > n:
-            fields[n:] = fields[ext.source[n:]]
+            fields[:] = hood.of_locals(fields[:n])
             if ext.mirror is not None:
                 block(fields, "velocity")[:] *= ext.mirror
         return hood, fields, searched

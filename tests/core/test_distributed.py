@@ -82,11 +82,25 @@ def _sets(*groups) -> list[str]:
     return [item for group in groups for value in group for item in ("--set", value)]
 
 
+# Beyond the acceptance matrix: walls' mirror images across ranks (1D), 3D, GLM-MHD
+# (its divergence diagnostic is reduced over the ranks) and standard SPH.
+OTHERS = {
+    "walls-1d": ["case.name=woodward-colella", "case.dx=0.01", "integrator.t_end=0.01",
+                 *SCHEMES["ader-weno-2"]],
+    "sod-3d": ["case.name=sod-3d", "case.dx=0.04", "integrator.t_end=0.05",
+               *SCHEMES["ader-weno-2"]],
+    "orszag-tang": ["case.name=orszag-tang", "case.dx=0.3", "integrator.t_end=0.1",
+                    *SCHEMES["ader-weno-2"]],
+    "standard-sph": [*CASES["ep1"], "scheme.name=standard-sph"],
+}
+RUNS = {**{f"{case}-{scheme}": [*CASES[case], *SCHEMES[scheme]]
+           for case in CASES for scheme in SCHEMES}, **OTHERS}
+
+
 @needs_mpi
-@pytest.mark.parametrize("scheme", SCHEMES)
-@pytest.mark.parametrize("case", CASES)
-def test_one_two_and_three_ranks_end_in_the_same_state(tmp_path, scheme, case):
-    common = ["integrator.name=rk3", *CASES[case], *SCHEMES[scheme], "output.progress=false"]
+@pytest.mark.parametrize("run", RUNS)
+def test_one_two_and_three_ranks_end_in_the_same_state(tmp_path, run):
+    common = ["integrator.name=rk3", *RUNS[run], "output.progress=false"]
     config = tmp_path / "run.toml"
     config.write_text('[integrator]\nname = "rk3"\nt_end = 0.1\n')
     _serial("run", str(config), *_sets(common, [f"output.directory={tmp_path / 'r1'}"]))
@@ -99,6 +113,10 @@ def test_one_two_and_three_ranks_end_in_the_same_state(tmp_path, scheme, case):
         assert many["attributes"]["step"] == one["attributes"]["step"] > 1
         assert many["attributes"]["ranks"] == ranks
         assert _relative_difference(one, many) < 1e-12, (ranks, _relative_difference(one, many))
+        for name in ("B_divergence_mean", "B_divergence_max"):
+            if name in one["attributes"]:
+                assert many["attributes"][name] == pytest.approx(one["attributes"][name],
+                                                                 rel=1e-12)
 
 
 @needs_mpi

@@ -1,0 +1,112 @@
+"""Runs across MPI ranks against one rank: EP1 with first-order V&BM and ADER-WENO-SPH.
+
+    python tests/benchmarks/bench_mpi.py                          # 1e5 and 1e6 particles
+    python tests/benchmarks/bench_mpi.py --sizes 1e5 --ranks 2 3 4 --steps 3
+
+For each size (EP1's disc, the dx that gives about that many particles) and scheme
+(first order + RK3, MLS-WENO M = 2 + ADER), the script launches itself under
+``mpiexec -n R`` with one numba thread per rank for R = 1 (the serial code) and each
+of ``--ranks``,
+runs ``--steps`` steps once to warm the compile caches and ``--steps`` more timed, and
+prints per R: wall time of the timed steps, microseconds per particle per step, the
+speed-up over one rank, the halo particles per rank (largest and mean over the ranks,
+at the last extension) and the bytes each rank sent per step (largest and mean).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+SCHEMES = {
+    "first order + RK3": {"integrator": {"name": "rk3"}},
+    "MLS-WENO M = 2 + ADER": {"reconstruction": {"name": "mls-weno", "order": 2},
+                              "integrator": {"name": "ader"}},
+}
+# EP1's particles fill the disc of radius 1.5.
+DISC_AREA = math.pi * 1.5 ** 2
+
+
+def worker(scheme: str, dx: float, steps: int) -> None:
+    from sphfv import Simulation
+    from sphfv.core.distributed import world
+
+    ranks = world(required=True)
+    with tempfile.TemporaryDirectory() as output:
+        config = {"case": {"name": "ep1", "dx": dx},
+                  "integrator": {"t_end": 0.2, "max_steps": steps},
+                  "output": {"directory": output, "progress": False}}
+        for section, values in SCHEMES[scheme].items():
+            config.setdefault(section, {}).update(values)
+        # One rank runs the serial code (no halo), the baseline the ranks are measured by.
+        simulation = Simulation.from_config(config, ranks=ranks if ranks.size > 1 else None)
+        simulation.run()
+        sent = ranks.sent_bytes
+        ranks.comm.Barrier()
+        start = time.perf_counter()
+        simulation.run()
+        ranks.comm.Barrier()
+        wall = time.perf_counter() - start
+        sent = (ranks.sent_bytes - sent) / steps
+        halo = ranks.allgather(getattr(simulation.boundary, "halo_rows", 0))
+        sent = ranks.allgather(sent)
+        particles = simulation.particle_count()
+    if ranks.root:
+        print(json.dumps({"wall": wall, "particles": particles, "halo": halo,
+                          "sent": sent, "steps": steps}))
+
+
+def launch(ranks: int, scheme: str, dx: float, steps: int) -> dict:
+    environment = dict(os.environ, NUMBA_NUM_THREADS="1")
+    command = ["mpiexec", "-n", str(ranks), sys.executable, __file__, "--worker",
+               "--scheme", scheme, "--dx", repr(dx), "--steps", str(steps)]
+    result = subprocess.run(command, capture_output=True, text=True, env=environment)
+    if result.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} failed:\n{result.stderr}")
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", nargs="+", type=float, default=[1e5, 1e6])
+    parser.add_argument("--ranks", nargs="+", type=int, default=[2])
+    parser.add_argument("--steps", type=int, default=3)
+    parser.add_argument("--scheme", choices=list(SCHEMES), action="append")
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--dx", type=float, help=argparse.SUPPRESS)
+    arguments = parser.parse_args()
+    if arguments.worker:
+        worker(arguments.scheme[0], arguments.dx, arguments.steps)
+        return
+    import mpi4py
+    import numba
+    import numpy
+
+    print(f"numba {numba.__version__}, numpy {numpy.__version__}, mpi4py "
+          f"{mpi4py.__version__}, Python {sys.version.split()[0]}; one thread per rank")
+    print("| scheme | particles | ranks | wall s | us / particle / step | speed-up | "
+          "halo per rank (max, mean) | MB sent per rank per step (max, mean) |")
+    print("|---|---:|---:|---:|---:|---:|---|---|")
+    for size in arguments.sizes:
+        dx = math.sqrt(DISC_AREA / size)
+        for scheme in arguments.scheme or list(SCHEMES):
+            one = None
+            for ranks in [1, *arguments.ranks]:
+                run = launch(ranks, scheme, dx, arguments.steps)
+                one = one or run
+                cost = run["wall"] / (run["particles"] * run["steps"]) * 1e6
+                halo, sent = run["halo"], [s / 1e6 for s in run["sent"]]
+                print(f"| {scheme} | {run['particles']:,} | {ranks} | {run['wall']:.2f} | "
+                      f"{cost:.2f} | {one['wall'] / run['wall']:.2f} | "
+                      f"{max(halo):,}, {sum(halo) / len(halo):,.0f} | "
+                      f"{max(sent):.2f}, {sum(sent) / len(sent):.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
