@@ -221,6 +221,42 @@ def decomposition_box(domain, state: ParticleState) -> tuple[np.ndarray, np.ndar
     return state.positions.min(axis=0), state.positions.max(axis=0)
 
 
+# The boxes that cover a rank's particles for its halo: the bounding boxes of this many
+# runs of consecutive particles (sorted by cell, so each run is a compact patch). A
+# Morton piece is not convex: on EP1's disc of 1e5 particles cut for 3 ranks, one box
+# per rank brought up to 48,355 halo particles, 16 boxes 14,524 (first order).
+COVERING_BOXES = 16
+
+
+def covering_boxes(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower (K, d), upper (K, d))``: boxes that cover ``positions (N, d)``, the
+    bounding boxes of up to COVERING_BOXES runs of consecutive particles (none for N = 0)."""
+    n = positions.shape[0]
+    starts = np.unique(np.linspace(0, n, COVERING_BOXES + 1).astype(np.int64)[:-1]) if n else \
+        np.empty(0, np.int64)
+    return (np.minimum.reduceat(positions, starts, axis=0) if n else positions[:0],
+            np.maximum.reduceat(positions, starts, axis=0) if n else positions[:0])
+
+
+@njit(cache=True)
+def within_boxes(positions, lower, upper):
+    """The rows of ``positions (M, d)`` inside any of the boxes ``lower``, ``upper``
+    ``(K, d)`` (boundaries included), in order."""
+    m, d = positions.shape
+    inside = np.zeros(m, np.bool_)
+    for i in range(m):
+        for k in range(lower.shape[0]):
+            hit = True
+            for a in range(d):
+                if positions[i, a] < lower[k, a] or positions[i, a] > upper[k, a]:
+                    hit = False
+                    break
+            if hit:
+                inside[i] = True
+                break
+    return np.flatnonzero(inside)
+
+
 # The source of a halo row (HaloParticles).
 HALO_SOURCE = np.iinfo(np.int64).max
 
@@ -261,15 +297,11 @@ class Halo(Boundary):
         ranks = self.ranks
         margin = ranks.maximum(margin)
         own = self.inner.extend(positions, volumes, conserved, margin)
-        n, d = own.n_local, positions.shape[1]
-        local = own.positions[:n]
-        box = ((local.min(axis=0), local.max(axis=0)) if n else
-               (np.full(d, np.inf), np.full(d, -np.inf)))
-        boxes = ranks.allgather(box)
+        n = own.n_local
+        boxes = ranks.allgather(covering_boxes(own.positions[:n]))
         rows, outgoing = [], []
         for r, (low, high) in enumerate(boxes):
-            inside = (np.flatnonzero(np.all((own.positions >= low - margin)
-                                            & (own.positions <= high + margin), axis=1))
+            inside = (within_boxes(own.positions, low - margin, high + margin)
                       if r != ranks.rank else np.empty(0, np.int64))
             rows.append(own.source[inside])
             outgoing.append((own.positions[inside], own.volumes[inside],

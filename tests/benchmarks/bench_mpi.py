@@ -8,7 +8,7 @@ For each size (EP1's disc, the dx that gives about that many particles) and sche
 ``mpiexec -n R`` with one numba thread per rank for R = 1 (the serial code) and each
 of ``--ranks``,
 runs ``--steps`` steps once to warm the compile caches and ``--steps`` more timed, and
-prints per R: wall time of the timed steps, microseconds per particle per step, the
+prints per R: wall time of the timed steps (without writing a snapshot), microseconds per particle per step, the
 speed-up over one rank, the halo particles per rank (largest and mean over the ranks,
 at the last extension) and the bytes each rank sent per step (largest and mean).
 """
@@ -47,6 +47,8 @@ def worker(scheme: str, dx: float, steps: int) -> None:
         # One rank runs the serial code (no halo), the baseline the ranks are measured by.
         simulation = Simulation.from_config(config, ranks=ranks if ranks.size > 1 else None)
         simulation.run()
+        # The steps are timed, not the snapshot the output schedule writes at the end.
+        simulation.callbacks = [c for c in simulation.callbacks if c.name != "output"]
         sent = ranks.sent_bytes
         ranks.comm.Barrier()
         start = time.perf_counter()
