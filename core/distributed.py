@@ -244,7 +244,23 @@ def within_boxes(positions, lower, upper):
     ``(K, d)`` (boundaries included), in order."""
     m, d = positions.shape
     inside = np.zeros(m, np.bool_)
+    if lower.shape[0] == 0:
+        return np.flatnonzero(inside)
+    # Most rows are far from another rank's boxes: their union's bounds rule them out.
+    low = lower[0].copy()
+    high = upper[0].copy()
+    for k in range(1, lower.shape[0]):
+        for a in range(d):
+            low[a] = min(low[a], lower[k, a])
+            high[a] = max(high[a], upper[k, a])
     for i in range(m):
+        outside = False
+        for a in range(d):
+            if positions[i, a] < low[a] or positions[i, a] > high[a]:
+                outside = True
+                break
+        if outside:
+            continue
         for k in range(lower.shape[0]):
             hit = True
             for a in range(d):
@@ -255,6 +271,42 @@ def within_boxes(positions, lower, upper):
                 inside[i] = True
                 break
     return np.flatnonzero(inside)
+
+
+# The halo's cells: HALO_CELLS_PER_MARGIN to the margin, so that the cells within
+# HALO_REACH of a remote particle's cover its margin (a row within the margin of a
+# particle is at most HALO_REACH cells from it along every axis).
+HALO_CELLS_PER_MARGIN = 2
+HALO_REACH = 2
+
+
+def cell_keys(positions: np.ndarray, width: float) -> np.ndarray:
+    """The keys (N,) int64 of the cells of side ``width`` that hold ``positions
+    (N, d)``: the cells' integer coordinates, offset to be positive, packed
+    62 // d bits per axis."""
+    d = positions.shape[1]
+    bits = 62 // d
+    offset = 1 << (bits - 1)
+    cells = np.floor(positions / width)
+    if cells.size and np.abs(cells).max() >= offset - HALO_REACH - 1:
+        raise RuntimeError(f"a halo cell coordinate reaches {np.abs(cells).max():.3g}, beyond "
+                           f"the {bits}-bit keys of {d}D: the box is too long for the "
+                           f"interaction radius {width * HALO_CELLS_PER_MARGIN:g}")
+    keys = np.zeros(positions.shape[0], np.int64)
+    for a in range(d):
+        keys = (keys << bits) | (cells[:, a].astype(np.int64) + offset)
+    return keys
+
+
+def neighbouring_keys(keys: np.ndarray, dimension: int) -> np.ndarray:
+    """The keys of the cells within HALO_REACH cells of ``keys`` along every axis,
+    sorted and distinct."""
+    bits = 62 // dimension
+    steps = np.arange(-HALO_REACH, HALO_REACH + 1)
+    shifts = np.zeros(1, np.int64)
+    for a in range(dimension):
+        shifts = (shifts[:, None] + (steps << (bits * (dimension - 1 - a)))[None, :]).ravel()
+    return np.unique((keys[:, None] + shifts[None, :]).ravel())
 
 
 # The source of a halo row (HaloParticles).
@@ -298,11 +350,26 @@ class Halo(Boundary):
         margin = ranks.maximum(margin)
         own = self.inner.extend(positions, volumes, conserved, margin)
         n = own.n_local
-        boxes = ranks.allgather(covering_boxes(own.positions[:n]))
+        local = own.positions[:n]
+        # The boxes of each rank's particles, and of its particles and their ghosts.
+        covers = ranks.allgather((covering_boxes(local), covering_boxes(own.positions)))
+        # Each rank tells each other one the cells its particles occupy near the other's
+        # particles and ghosts; a row is sent where it lies within HALO_REACH cells of
+        # one of them.
+        width = margin / HALO_CELLS_PER_MARGIN
+        near = [None if r == ranks.rank else
+                np.unique(cell_keys(local[within_boxes(local, low - margin, high + margin)],
+                                    width))
+                for r, (_, (low, high)) in enumerate(covers)]
+        occupied = ranks.exchange(near)
         rows, outgoing = [], []
-        for r, (low, high) in enumerate(boxes):
-            inside = (within_boxes(own.positions, low - margin, high + margin)
-                      if r != ranks.rank else np.empty(0, np.int64))
+        for r, ((low, high), _) in enumerate(covers):
+            inside = np.empty(0, np.int64)
+            if r != ranks.rank and occupied[r].size:
+                inside = within_boxes(own.positions, low - margin, high + margin)
+                reached = np.isin(cell_keys(own.positions[inside], width),
+                                  neighbouring_keys(occupied[r], own.positions.shape[1]))
+                inside = inside[reached]
             rows.append(own.source[inside])
             outgoing.append((own.positions[inside], own.volumes[inside],
                              own.conserved[inside],
