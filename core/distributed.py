@@ -91,6 +91,10 @@ class Ranks:
     def allgather(self, value) -> list:
         return self.comm.allgather(value)
 
+    def gather(self, value) -> list | None:
+        """Every rank's ``value`` on rank 0, in rank order; None on the others."""
+        return self.comm.gather(value, root=0)
+
     def exchange(self, outgoing: list) -> list:
         """``outgoing[r]`` to rank r (arrays, tuples of arrays or None); returns what
         each rank sent to this one."""
@@ -408,11 +412,15 @@ class Halo(Boundary):
         return self.ranks.maximum(value)
 
 
-def gather_state(ranks: Ranks, state: ParticleState, *extra: np.ndarray):
-    """The whole state (and per-particle ``extra`` arrays) on every rank, in the order
-    of the particles' ids: the layout of a serial run's state sorted by id."""
-    parts = ranks.allgather((state.positions, state.volumes, state.conserved, state.ids,
-                             *extra))
+def gather_state(ranks: Ranks, state: ParticleState, *extra: np.ndarray,
+                 root: bool = False):
+    """The whole state (and per-particle ``extra`` arrays) on every rank, or with
+    ``root`` on rank 0 alone (None elsewhere), in the order of the particles' ids: the
+    layout of a serial run's state sorted by id."""
+    local = (state.positions, state.volumes, state.conserved, state.ids, *extra)
+    parts = ranks.gather(local) if root else ranks.allgather(local)
+    if parts is None:
+        return None
     ids = np.concatenate([part[3] for part in parts])
     order = np.argsort(ids, kind="stable")
     columns = [np.concatenate([part[k] for part in parts])[order] for k in range(len(parts[0]))]

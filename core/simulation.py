@@ -12,7 +12,7 @@ import numpy as np
 from .compose import case_state, check_initial_state, compose, particle_state, restart
 from .config import RunConfig, load_config
 from .distributed import Decomposition, decomposition_box, gather_state, world
-from .errors import ConfigError
+from .errors import ConfigError, OutputError
 from .interfaces import Callback, Snapshot
 from .particles import ParticleKernels
 from .registry import default_registry
@@ -181,17 +181,32 @@ class Simulation:
             attributes["reason"] = reason
         if self.ranks is not None:
             names = list(derived)
-            state, values = gather_state(self.ranks, state, *(derived[k] for k in names))
-            derived = dict(zip(names, values))
+            gathered = gather_state(self.ranks, state, *(derived[k] for k in names), root=True)
+            if gathered is not None:
+                state, values = gathered
+                derived = dict(zip(names, values))
         # A file outside the series carries the index of the series' last snapshot, so a
         # restart from it continues the numbering without a gap.
         index = self.snapshot_index if name is None else self.snapshot_index - 1
-        snapshot = Snapshot(index, state, self.equation.variables,
-                            self.equation.primitive_variables, self.primitives(state),
-                            self.config.to_json(), attributes, derived)
-        path = self.writer.write(snapshot, name) if self._writes else None
+        path, failure = None, None
+        if self._writes:
+            snapshot = Snapshot(index, state, self.equation.variables,
+                                self.equation.primitive_variables, self.primitives(state),
+                                self.config.to_json(), attributes, derived)
+            try:
+                path = self.writer.write(snapshot, name)
+            except OutputError as error:
+                if self.ranks is None:
+                    raise
+                failure = error
         if self.ranks is not None:
-            path = self.ranks.broadcast(path)
+            # Every rank stops when rank 0 could not write, with its message.
+            path, message = self.ranks.broadcast((path, None if failure is None
+                                                  else str(failure)))
+            if failure is not None:
+                raise failure
+            if message is not None:
+                raise OutputError(message)
         if name is None:
             self.snapshot_index += 1
         return path

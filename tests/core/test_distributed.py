@@ -234,3 +234,40 @@ def test_a_launcher_without_mpi4py_is_refused_in_one_line(monkeypatch, capsys, t
     assert main(["run", str(config), "--mpi"]) == 2
     error = capsys.readouterr().err.strip().split("\n")
     assert len(error) == 1 and "--mpi was given, but mpi4py is not installed" in error[0]
+
+
+OUTPUT_FAILURE_SCRIPT = """
+import sys
+from sphfv import Simulation
+from sphfv.core.errors import OutputError
+
+simulation = Simulation.from_config({"case": {"name": "sod", "dx": 0.05},
+                                     "integrator": {"name": "rk3", "t_end": 0.05},
+                                     "output": {"directory": sys.argv[1], "every": 0.02,
+                                                "progress": False}})
+write = simulation.writer.write
+
+def full_disk(snapshot, name=None):
+    if snapshot.index == 1:
+        raise OutputError("snapshot_0001.h5: No space left on device")
+    return write(snapshot, name)
+
+simulation.writer.write = full_disk
+try:
+    simulation.run()
+except OutputError as error:
+    print(f"rank {simulation.ranks.rank} stopped: {error}", flush=True)
+"""
+
+
+@needs_mpi
+def test_a_snapshot_rank_0_cannot_write_stops_every_rank_with_its_message(tmp_path):
+    script = tmp_path / "full_disk.py"
+    script.write_text(OUTPUT_FAILURE_SCRIPT)
+    result = subprocess.run(["mpiexec", "-n", "2", sys.executable, str(script),
+                             str(tmp_path / "out")], capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    for rank in (0, 1):
+        assert f"rank {rank} stopped: snapshot_0001.h5: No space left on device" in \
+            result.stdout, result.stdout
