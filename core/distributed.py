@@ -200,6 +200,10 @@ class Decomposition:
                                           state.conserved[rows], state.ids[rows])
                     for r, rows in enumerate(pieces)]
         incoming = self.ranks.exchange(outgoing)
+        if all(part is None or part[3].size == 0 for part in incoming):
+            # Nothing arrived and, with every particle its own, nothing left: no copy.
+            if pieces[me].size == state.size:
+                return state
         stay = pieces[me]
         incoming[me] = (state.positions[stay], state.volumes[stay], state.conserved[stay],
                         state.ids[stay])
@@ -332,9 +336,14 @@ class HaloParticles(ExtendedParticles):
     own_rows: int = 0
 
     def of_locals(self, values: np.ndarray) -> np.ndarray:
-        own = values[self.source[:self.own_rows]]
         received = self.ranks.exchange([values[rows] for rows in self.sends])
-        return np.concatenate([own, *received])
+        n, own = self.n_local, self.own_rows
+        # One copy into the result (the locals' rows are a plain copy, not a gather).
+        out = np.empty((self.source.shape[0],) + values.shape[1:], values.dtype)
+        out[:n] = values
+        out[n:own] = values[self.source[n:own]]
+        out[own:] = np.concatenate(received) if received else values[:0]
+        return out
 
 
 class Halo(Boundary):
