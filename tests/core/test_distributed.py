@@ -16,9 +16,11 @@ from importlib.util import find_spec
 from pathlib import Path
 
 import h5py
+import numba
 import numpy as np
 import pytest
 
+from sphfv import Simulation
 from sphfv.core.app.cli import main
 from sphfv.core.distributed import KEY_BITS, launched_ranks, morton_keys, world
 from sphfv.core.errors import ConfigError
@@ -271,3 +273,22 @@ def test_a_snapshot_rank_0_cannot_write_stops_every_rank_with_its_message(tmp_pa
     for rank in (0, 1):
         assert f"rank {rank} stopped: snapshot_0001.h5: No space left on device" in \
             result.stdout, result.stdout
+
+
+@needs_mpi
+def test_the_progress_line_comes_from_rank_0_and_names_ranks_and_threads(tmp_path):
+    config = tmp_path / "run.toml"
+    config.write_text('[case]\nname = "sod"\ndx = 0.05\n[integrator]\nname = "rk3"\n'
+                      't_end = 0.02\n[parallel]\nthreads = 1\n')
+    result = _launch(2, "run", str(config), "--set", f"output.directory={tmp_path / 'out'}")
+    assert result.stderr.count("on 2 ranks x 1 thread") == 1, result.stderr
+    assert result.stdout.count("last snapshot") == 1, result.stdout
+
+
+def test_more_threads_than_numba_has_are_refused(tmp_path):
+    config = tmp_path / "run.toml"
+    config.write_text('[case]\nname = "sod"\ndx = 0.05\n[integrator]\nname = "rk3"\n'
+                      f't_end = 0.02\n[parallel]\nthreads = {numba.config.NUMBA_NUM_THREADS + 1}\n'
+                      f'[output]\ndirectory = "{tmp_path / "out"}"\n')
+    with pytest.raises(ConfigError, match=r"\[parallel\] threads = \d+: numba has \d+ threads"):
+        Simulation.from_config(str(config))
