@@ -301,11 +301,15 @@ def _command(arguments) -> int:
         return 0
     from .convergence import run_study  # the last command argparse allows: convergence
 
+    from ..distributed import world
+
     study = run_study(arguments.config, _spacings(arguments.dx), arguments.field,
                       arguments.set, arguments.output)
-    print(study.markdown())
-    for path in study.save():
-        print(path)
+    ranks = world()
+    if ranks is None or ranks.root:
+        print(study.markdown())
+        for path in study.save():
+            print(path)
     return 0
 
 

@@ -199,14 +199,15 @@ def _run_one(config_source, overrides, dx: float, directory: Path, fields) -> Re
         f"output.directory={json.dumps(str(run_directory), ensure_ascii=False)}"])
     names = simulation.equation.primitive_variables
     start = wallclock.perf_counter()
-    state = simulation.run(progress=False)
+    # Across MPI ranks, the errors of all particles on every rank.
+    state = simulation.whole_state(simulation.run(progress=False))
     wall_time = wallclock.perf_counter() - start
     case_name = simulation.config.case.name
     reference = simulation.case.reference(simulation.equation, state.time, state.positions)
     if reference is None:
         raise ConfigError(f"field {fields[0]!r}: case {case_name!r} has no reference "
                           f"solution to measure errors against")
-    primitives = simulation.primitives()
+    primitives = simulation.primitives(state)
     errors = {}
     for name in fields:
         if name not in reference:

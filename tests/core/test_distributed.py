@@ -292,3 +292,21 @@ def test_more_threads_than_numba_has_are_refused(tmp_path):
                       f'[output]\ndirectory = "{tmp_path / "out"}"\n')
     with pytest.raises(ConfigError, match=r"\[parallel\] threads = \d+: numba has \d+ threads"):
         Simulation.from_config(str(config))
+
+
+@needs_mpi
+def test_a_convergence_study_across_ranks_measures_every_particle(tmp_path, capsys):
+    config = tmp_path / "study.toml"
+    config.write_text('[case]\nname = "sod"\n[integrator]\nname = "rk3"\nt_end = 0.05\n'
+                      '[output]\nprogress = false\n')
+    arguments = ["convergence", str(config), "--dx", "0.04", "0.02"]
+    assert main([*arguments, "-o", str(tmp_path / "one")]) == 0
+    one = _error_rows(capsys.readouterr().out)
+    result = _launch(2, *arguments, "-o", str(tmp_path / "two"))
+    assert len(one) == 2 and _error_rows(result.stdout) == one, (one, result.stdout)
+
+
+def _error_rows(text: str) -> list[str]:
+    """The finer spacing's rows of the error tables (L1, L2, Linf and orders)."""
+    return [line for line in text.splitlines()
+            if line.startswith("| 2.00E-02 |") and "E" in line.split("|")[2]]
