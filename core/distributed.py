@@ -28,6 +28,8 @@ from .surroundings import Boundary
 # Environment variables by which MPI launchers (MPICH's hydra, PMIx, Open MPI, Slurm)
 # tell a process how many ranks it runs among.
 LAUNCHER_SIZE_VARIABLES = ("PMI_SIZE", "PMIX_SIZE", "OMPI_COMM_WORLD_SIZE", "SLURM_NTASKS")
+# ... and which of them this process is.
+LAUNCHER_RANK_VARIABLES = ("PMI_RANK", "PMIX_RANK", "OMPI_COMM_WORLD_RANK", "SLURM_PROCID")
 
 INSTALL_HINT = "install it with pip install 'sphfv[mpi]' (mpich and mpi4py)"
 
@@ -39,6 +41,15 @@ def launched_ranks() -> int:
         if value.isdigit():
             return int(value)
     return 1
+
+
+def launched_rank() -> int:
+    """This process's rank among those an MPI launcher started (0 if none)."""
+    for name in LAUNCHER_RANK_VARIABLES:
+        value = os.environ.get(name, "")
+        if value.isdigit():
+            return int(value)
+    return 0
 
 
 def world(required: bool = False) -> "Ranks | None":

@@ -270,6 +270,12 @@ def _main(arguments) -> int:
 
 def _command(arguments) -> int:
     """Run one parsed command; its exit status."""
+    if arguments.command in ("plugins", "cases", "plot"):
+        from ..distributed import launched_rank
+
+        # Under an MPI launcher what runs no simulation is done once, by rank 0.
+        if launched_rank() > 0:
+            return 0
     if arguments.command in ("run", "restart"):
         from ..distributed import world
         from ..simulation import Simulation

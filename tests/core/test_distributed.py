@@ -310,3 +310,9 @@ def _error_rows(text: str) -> list[str]:
     """The finer spacing's rows of the error tables (L1, L2, Linf and orders)."""
     return [line for line in text.splitlines()
             if line.startswith("| 2.00E-02 |") and "E" in line.split("|")[2]]
+
+
+@needs_mpi
+def test_commands_without_a_run_are_done_once_under_mpiexec():
+    listing = _launch(3, "cases").stdout.splitlines()
+    assert len(listing) == len(set(listing)) > 10
