@@ -83,10 +83,6 @@ def refuse_distributed(config: RunConfig, boundary_name: str) -> None:
     if boundary_name == "open":
         raise ConfigError("inflow and outflow faces add and remove particles on one "
                           "process only: run them without MPI")
-    if getattr(config.scheme.parameters, "geometry", None) == "closed":
-        raise ConfigError("[scheme] geometry = 'closed' solves one sparse system over all "
-                          "particles, on one process only: run it without MPI, or use "
-                          "geometry = 'kernel'")
     if config.reconstruction.name == "hydrostatic":
         raise ConfigError("[reconstruction] name = 'hydrostatic' moves a wall image's "
                           "state from its source's position, which a halo image's rank "

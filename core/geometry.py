@@ -36,10 +36,12 @@ DIM = None  # bound per specialisation
 
 
 @njit(cache=True)
-def adjacency(neighbours, counts, source, n_local, offsets, columns):
+def adjacency(neighbours, counts, index, n_local, offsets, columns):
     """The pair graph of the half lists as full rows over the local particles:
     ``offsets (N + 1,)`` and ``columns`` (filled up to ``offsets[N]``, sized by the
-    caller as ``2 * counts.sum()``); a ghost neighbour is its source particle.
+    caller as ``2 * counts.sum()``), each entry the ``index (M,)`` of the particle a row
+    stands for: the local particles' own (``source`` on one process, where a ghost
+    neighbour is its source particle; across MPI ranks the rows' global indices).
     Returns the number of entries."""
     degree = np.zeros(n_local, np.int64)
     for i in range(n_local):
@@ -55,28 +57,25 @@ def adjacency(neighbours, counts, source, n_local, offsets, columns):
     for i in range(n_local):
         for m in range(counts[i]):
             j = neighbours[i, m]
+            columns[degree[i]] = index[j]
+            degree[i] += 1
             if j < n_local:
-                columns[degree[i]] = j
-                degree[i] += 1
-                columns[degree[j]] = i
+                columns[degree[j]] = index[i]
                 degree[j] += 1
-            else:
-                columns[degree[i]] = source[j]
-                degree[i] += 1
     return offsets[n_local]
 
 
 @njit(cache=True)
-def widen(neighbours, counts, source, n_local, marked, out):
+def widen(neighbours, counts, n_local, marked, out):
     """``out[i]``: particle i or one of its pair neighbours is ``marked`` (the marks
-    widened by one kernel support)."""
+    widened by one kernel support); ``marked (M,)`` over the locals and ghosts (a ghost
+    its source's mark)."""
     for i in range(n_local):
         out[i] = marked[i]
     for i in range(n_local):
         for m in range(counts[i]):
             j = neighbours[i, m]
-            k = source[j]
-            if marked[k]:
+            if marked[j]:
                 out[i] = True
             if marked[i] and j < n_local:
                 out[j] = True
@@ -248,10 +247,22 @@ class Closure:
         are not closed (their residual is their boundary face). Raises ClosureError if
         conjugate gradients do not reach ``tolerance * scale`` within
         ``max_iterations``."""
-        c = self.compiled
+        offsets, columns = self.adjacency(neighbours, counts, source, n_local)
+        return self.solve_rows(offsets, columns, closure, scale, ids, edge)
+
+    def adjacency(self, neighbours, counts, index, n_local) -> tuple[np.ndarray, np.ndarray]:
+        """``(offsets (N + 1,), columns)``: the full rows of the pair graph of the half
+        lists ``neighbours``, ``counts``, each entry the ``index (M,)`` of its row."""
         offsets = np.empty(n_local + 1, np.int64)
         columns = np.empty(2 * int(counts[:n_local].sum()), np.int64)
-        c.adjacency(neighbours, counts, source, n_local, offsets, columns)
+        used = self.compiled.adjacency(neighbours, counts, index, n_local, offsets, columns)
+        return offsets, columns[:used]
+
+    def solve_rows(self, offsets, columns, closure, scale, ids, edge) -> np.ndarray:
+        """:meth:`solve` on the pair graph's rows ``offsets``, ``columns`` over the
+        particles of ``ids``."""
+        c = self.compiled
+        n_local = ids.shape[0]
         largest_id = int(ids.max()) + 1 if ids.size else 0
         if self._by_id.shape[0] < largest_id:
             grown = np.zeros((largest_id, self.dimension))

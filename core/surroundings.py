@@ -25,6 +25,9 @@ class Boundary(Plugin):
     """
 
     mirrors: ClassVar[bool] = False
+    # The ranks of a distributed run (sphfv.core.distributed.Ranks), whose halo wraps
+    # the boundary; None on one process.
+    ranks = None
 
     def __init__(self, parameters: PluginParameters | None = None, domain: Domain | None = None):
         super().__init__(parameters)

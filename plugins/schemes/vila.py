@@ -38,6 +38,7 @@ from pydantic import Field, model_validator
 from ...core.columns import Columns
 from ...core.errors import ConfigError
 from ...core.driver import PairPass, cell_order, neighbourhood
+from ...core.distributed import solve_on_rank_0
 from ...core.geometry import Closure
 from ...core.hookspecs import hookimpl
 from ...core.interfaces import (PairContext, PluginParameters, ReconstructingScheme,
@@ -351,12 +352,17 @@ class Vila(ReconstructingScheme):
         edge = np.zeros(n, np.bool_)
         if not self.closed:
             return None, edge, shift
-        source = hood.particles.source
         if self.free_edges:
-            self.closure.compiled.widen(hood.neighbours, hood.counts, source, n, empty, edge)
-        correction = self.closure.solve(state.volumes[:, None] * closure,
-                                        float(np.max(state.volumes * area)), hood.neighbours,
-                                        hood.counts, source, n, state.ids, edge)
+            self.closure.compiled.widen(hood.neighbours, hood.counts, n, hood.of_locals(empty),
+                                        edge)
+        residual = state.volumes[:, None] * closure
+        scale = self.boundary.global_maximum(float(np.max(state.volumes * area, initial=0.0)))
+        if self.boundary.ranks is None:
+            correction = self.closure.solve(residual, scale, hood.neighbours, hood.counts,
+                                            hood.particles.source, n, state.ids, edge)
+        else:
+            correction = solve_on_rank_0(self.boundary.ranks, self.closure, hood, residual,
+                                         scale, state.ids, edge)
         return correction, edge, shift
 
     def kernel_volumes(self, state) -> np.ndarray:

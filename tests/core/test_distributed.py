@@ -94,6 +94,10 @@ OTHERS = {
     "orszag-tang": ["case.name=orszag-tang", "case.dx=0.3", "integrator.t_end=0.1",
                     *SCHEMES["ader-weno-2"]],
     "standard-sph": [*CASES["ep1"], "scheme.name=standard-sph"],
+    # The closed geometry's solve is gathered on rank 0: free edges, periodic images.
+    "closed-ep1": [*CASES["ep1"], "scheme.geometry=closed"],
+    "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
+                                 "scheme.geometry=closed"],
 }
 RUNS = {**{f"{case}-{scheme}": [*CASES[case], *SCHEMES[scheme]]
            for case in CASES for scheme in SCHEMES}, **OTHERS}
@@ -200,11 +204,11 @@ def test_bad_input_under_mpiexec_is_one_line_and_status_2(tmp_path):
 @needs_mpi
 def test_what_runs_on_one_process_only_is_refused_under_mpi(tmp_path):
     config = tmp_path / "run.toml"
-    config.write_text('[case]\nname = "sedov"\ndx = 0.2\n[scheme]\ngeometry = "closed"\n'
-                      '[integrator]\nname = "rk3"\nt_end = 0.01\n')
+    config.write_text('[case]\nname = "wind-tunnel"\n[integrator]\nname = "rk3"\n'
+                      't_end = 0.01\n')
     result = _launch(2, "run", str(config), check=False)
     assert result.returncode == 2
-    assert "geometry = 'closed'" in result.stderr
+    assert "inflow and outflow faces add and remove particles on one process" in result.stderr
 
 
 def test_morton_keys_interleave_the_axes_and_clamp_outside_the_box():
