@@ -2,8 +2,10 @@
 
     python tests/benchmarks/bench_mpi.py                          # 1e5 and 1e6 particles
     python tests/benchmarks/bench_mpi.py --sizes 1e5 --ranks 2 3 4 --steps 3
+    python tests/benchmarks/bench_mpi.py --case ep1-3d --sizes 1e5    # the 3D blast
 
-For each size (EP1's disc, the dx that gives about that many particles) and scheme
+For each size (EP1's disc, or with ``--case ep1-3d`` its ball, at the dx that gives
+about that many particles) and scheme
 (first order + RK3, MLS-WENO M = 2 + ADER), the script launches itself under
 ``mpiexec -n R`` with one numba thread per rank for R = 1 (the serial code) and each
 of ``--ranks``,
@@ -29,17 +31,18 @@ SCHEMES = {
     "MLS-WENO M = 2 + ADER": {"reconstruction": {"name": "mls-weno", "order": 2},
                               "integrator": {"name": "ader"}},
 }
-# EP1's particles fill the disc of radius 1.5.
-DISC_AREA = math.pi * 1.5 ** 2
+# EP1's particles fill the disc of radius 1.5, ep1-3d's the ball: the dx of N particles.
+SPACING = {"ep1": lambda n: math.sqrt(math.pi * 1.5 ** 2 / n),
+           "ep1-3d": lambda n: (4.0 / 3.0 * math.pi * 1.5 ** 3 / n) ** (1.0 / 3.0)}
 
 
-def worker(scheme: str, dx: float, steps: int) -> None:
+def worker(case: str, scheme: str, dx: float, steps: int) -> None:
     from sphfv import Simulation
     from sphfv.core.distributed import world
 
     ranks = world(required=True)
     with tempfile.TemporaryDirectory() as output:
-        config = {"case": {"name": "ep1", "dx": dx},
+        config = {"case": {"name": case, "dx": dx},
                   "integrator": {"t_end": 0.2, "max_steps": steps},
                   "output": {"directory": output, "progress": False}}
         for section, values in SCHEMES[scheme].items():
@@ -64,10 +67,10 @@ def worker(scheme: str, dx: float, steps: int) -> None:
                           "sent": sent, "steps": steps}))
 
 
-def launch(ranks: int, scheme: str, dx: float, steps: int) -> dict:
+def launch(ranks: int, case: str, scheme: str, dx: float, steps: int) -> dict:
     environment = dict(os.environ, NUMBA_NUM_THREADS="1")
     command = ["mpiexec", "-n", str(ranks), sys.executable, __file__, "--worker",
-               "--scheme", scheme, "--dx", repr(dx), "--steps", str(steps)]
+               "--case", case, "--scheme", scheme, "--dx", repr(dx), "--steps", str(steps)]
     result = subprocess.run(command, capture_output=True, text=True, env=environment)
     if result.returncode != 0:
         raise SystemExit(f"{' '.join(command)} failed:\n{result.stderr}")
@@ -80,27 +83,28 @@ def main() -> None:
     parser.add_argument("--ranks", nargs="+", type=int, default=[2])
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--scheme", choices=list(SCHEMES), action="append")
+    parser.add_argument("--case", choices=list(SPACING), default="ep1")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--dx", type=float, help=argparse.SUPPRESS)
     arguments = parser.parse_args()
     if arguments.worker:
-        worker(arguments.scheme[0], arguments.dx, arguments.steps)
+        worker(arguments.case, arguments.scheme[0], arguments.dx, arguments.steps)
         return
     import mpi4py
     import numba
     import numpy
 
-    print(f"numba {numba.__version__}, numpy {numpy.__version__}, mpi4py "
+    print(f"case {arguments.case}; numba {numba.__version__}, numpy {numpy.__version__}, mpi4py "
           f"{mpi4py.__version__}, Python {sys.version.split()[0]}; one thread per rank")
     print("| scheme | particles | ranks | wall s | us / particle / step | speed-up | "
           "halo per rank (max, mean) | MB sent per rank per step (max, mean) |")
     print("|---|---:|---:|---:|---:|---:|---|---|")
     for size in arguments.sizes:
-        dx = math.sqrt(DISC_AREA / size)
+        dx = SPACING[arguments.case](size)
         for scheme in arguments.scheme or list(SCHEMES):
             one = None
             for ranks in [1, *arguments.ranks]:
-                run = launch(ranks, scheme, dx, arguments.steps)
+                run = launch(ranks, arguments.case, scheme, dx, arguments.steps)
                 one = one or run
                 cost = run["wall"] / (run["particles"] * run["steps"]) * 1e6
                 halo, sent = run["halo"], [s / 1e6 for s in run["sent"]]
