@@ -226,10 +226,16 @@ def main(argv=None) -> int:
     from ..distributed import launched_ranks, world
 
     if launched_ranks() > 1:
+        try:
+            ranks = world()
+        except ConfigError:
+            # No mpi4py under the launcher: the ranks never joined one run, and the
+            # message that says so is above.
+            return status
         # A rank that fails alone would leave the others waiting in an exchange: the
         # whole run stops, with this rank's message above and its status.
         sys.stderr.flush()
-        world().abort(status)
+        ranks.abort(status)
     return status
 
 

@@ -231,12 +231,15 @@ def test_a_launcher_without_mpi4py_is_refused_in_one_line(monkeypatch, capsys, t
     assert launched_ranks() == 2
     with pytest.raises(ConfigError, match=r"among 2 ranks, but mpi4py is not installed"):
         world()
+    config = tmp_path / "run.toml"
+    config.write_text('[case]\nname = "sod"\n[integrator]\nname = "rk3"\nt_end = 0.01\n')
+    assert main(["run", str(config)]) == 2
+    error = capsys.readouterr().err.strip().split("\n")
+    assert len(error) == 1 and "among 2 ranks, but mpi4py is not installed" in error[0]
     monkeypatch.delenv("PMI_SIZE")
     for name in ("PMIX_SIZE", "OMPI_COMM_WORLD_SIZE", "SLURM_NTASKS"):
         monkeypatch.delenv(name, raising=False)
     assert world() is None
-    config = tmp_path / "run.toml"
-    config.write_text('[case]\nname = "sod"\n[integrator]\nname = "rk3"\nt_end = 0.01\n')
     assert main(["run", str(config), "--mpi"]) == 2
     error = capsys.readouterr().err.strip().split("\n")
     assert len(error) == 1 and "--mpi was given, but mpi4py is not installed" in error[0]
