@@ -34,22 +34,24 @@ LAUNCHER_RANK_VARIABLES = ("PMI_RANK", "PMIX_RANK", "OMPI_COMM_WORLD_RANK", "SLU
 INSTALL_HINT = "install it with pip install 'sphfv[mpi]' (mpich and mpi4py)"
 
 
-def launched_ranks() -> int:
-    """The number of ranks an MPI launcher started this process among (1 if none)."""
-    for name in LAUNCHER_SIZE_VARIABLES:
+def _launcher_number(names: tuple[str, ...], default: int) -> int:
+    """The first of the environment variables ``names`` that holds a number, else
+    ``default``."""
+    for name in names:
         value = os.environ.get(name, "")
         if value.isdigit():
             return int(value)
-    return 1
+    return default
+
+
+def launched_ranks() -> int:
+    """The number of ranks an MPI launcher started this process among (1 if none)."""
+    return _launcher_number(LAUNCHER_SIZE_VARIABLES, 1)
 
 
 def launched_rank() -> int:
     """This process's rank among those an MPI launcher started (0 if none)."""
-    for name in LAUNCHER_RANK_VARIABLES:
-        value = os.environ.get(name, "")
-        if value.isdigit():
-            return int(value)
-    return 0
+    return _launcher_number(LAUNCHER_RANK_VARIABLES, 0)
 
 
 def world(required: bool = False) -> "Ranks | None":
@@ -86,9 +88,6 @@ class Ranks:
 
     def maximum(self, value: float) -> float:
         return self.comm.allreduce(float(value), op=self._mpi.MAX)
-
-    def minimum(self, value: float) -> float:
-        return self.comm.allreduce(float(value), op=self._mpi.MIN)
 
     def total(self, values):
         """The sum over the ranks of a number or an array (every rank the same shape)."""
@@ -167,7 +166,6 @@ class Decomposition:
     upper: np.ndarray
     imbalance: float
     cuts: np.ndarray | None = None
-    recuts: int = 0
 
     def keys(self, positions: np.ndarray) -> np.ndarray:
         d = positions.shape[1]
@@ -190,7 +188,6 @@ class Decomposition:
             enough = below >= target
             high = np.where(enough, middle, high)
             low = np.where(enough, low, middle + 1)
-        self.recuts += 1
         return low
 
     def migrate(self, state: ParticleState) -> ParticleState:
@@ -357,7 +354,7 @@ class HaloParticles(ExtendedParticles):
         out = np.empty((self.source.shape[0],) + values.shape[1:], values.dtype)
         out[:n] = values
         out[n:own] = values[self.source[n:own]]
-        out[own:] = np.concatenate(received) if received else values[:0]
+        out[own:] = np.concatenate(received)
         return out
 
 

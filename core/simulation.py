@@ -108,8 +108,9 @@ class Simulation:
         return simulation
 
     @property
-    def _writes(self) -> bool:
-        """Whether this process writes the snapshots (rank 0 of a distributed run)."""
+    def root(self) -> bool:
+        """Whether this process writes the snapshots and reports: the only one, or rank 0
+        of a distributed run."""
         return self.ranks is None or self.ranks.root
 
     def callback(self, name: str) -> Callback:
@@ -189,7 +190,7 @@ class Simulation:
         # restart from it continues the numbering without a gap.
         index = self.snapshot_index if name is None else self.snapshot_index - 1
         path, failure = None, None
-        if self._writes:
+        if self.root:
             snapshot = Snapshot(index, state, self.equation.variables,
                                 self.equation.primitive_variables, self.primitives(state),
                                 self.config.to_json(), attributes, derived)
@@ -225,7 +226,7 @@ class Simulation:
         snapshots and stop an inadmissible run (UnphysicalStateError, with the state at
         the start of the failing step kept as ``last_good``)."""
         t_end, max_steps = self.config.integrator.t_end, self.config.integrator.max_steps
-        self.reporting = progress and self._writes
+        self.reporting = progress and self.root
         for callback in self.callbacks:
             callback.start(self)
         steps, start = 0, wallclock.perf_counter()

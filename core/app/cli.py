@@ -212,7 +212,7 @@ def _run(simulation, progress: bool) -> int:
         path = simulation.write_snapshot(reason=str(error))
         raise Interrupted(f"{error} at t = {state.time:.6g} (step {state.step}); state kept "
                           f"in {path}: sphfv restart {path} continues", error.signal) from None
-    if simulation.ranks is None or simulation.ranks.root:
+    if simulation.root:
         print(f"t = {state.time:.6g} after {state.step} steps; last snapshot "
               f"{simulation.last_snapshot}")
     return 0
