@@ -60,7 +60,7 @@ def compose(config: RunConfig, dimension: int, registry: Any, ranks=None) -> Com
                           "inflow and outflow faces need moving particles")
     boundary.prepare(equation)
     if ranks is not None:
-        refuse_distributed(config, boundary_name)
+        refuse_distributed(config)
         boundary = Halo(boundary, ranks)
     integrator = get("integrator", config.integrator.name)(config.integrator.parameters)
     writer = get("writer", config.output.name)(config.output.parameters,
@@ -78,11 +78,8 @@ def compose(config: RunConfig, dimension: int, registry: Any, ranks=None) -> Com
                       integrator, writer, scheme, callbacks)
 
 
-def refuse_distributed(config: RunConfig, boundary_name: str) -> None:
+def refuse_distributed(config: RunConfig) -> None:
     """ConfigError for what does not run across MPI ranks yet."""
-    if boundary_name == "open":
-        raise ConfigError("inflow and outflow faces add and remove particles on one "
-                          "process only: run them without MPI")
     if config.reconstruction.name == "hydrostatic":
         raise ConfigError("[reconstruction] name = 'hydrostatic' moves a wall image's "
                           "state from its source's position, which a halo image's rank "

@@ -366,6 +366,7 @@ class Halo(Boundary):
     def __init__(self, inner: Boundary, ranks: Ranks):
         super().__init__(None, inner.domain)
         self.inner, self.ranks = inner, ranks
+        inner.ranks = ranks
         self.name, self.mirrors = inner.name, inner.mirrors
         # Halo rows of the last extension (tests/benchmarks/bench_mpi.py).
         self.halo_rows = 0
@@ -428,9 +429,6 @@ class Halo(Boundary):
 
     def attributes(self):
         return self.inner.attributes()
-
-    def global_maximum(self, value):
-        return self.ranks.maximum(value)
 
 
 def gather_state(ranks: Ranks, state: ParticleState, *extra: np.ndarray,

@@ -26,7 +26,9 @@ class Boundary(Plugin):
 
     mirrors: ClassVar[bool] = False
     # The ranks of a distributed run (sphfv.core.distributed.Ranks), whose halo wraps
-    # the boundary; None on one process.
+    # the boundary (and sets it on the boundary it wraps); None on one process. A
+    # method that decides from every rank's particles (a total, a first offender)
+    # asks the ranks through global_maximum, global_total and everywhere below.
     ranks = None
 
     def __init__(self, parameters: PluginParameters | None = None, domain: Domain | None = None):
@@ -76,7 +78,17 @@ class Boundary(Plugin):
         the boundary between them (``sphfv.core.distributed.Halo``); on one process
         ``value`` itself. A loop whose count depends on local data ends on it, so that
         every rank runs the same collective exchanges."""
-        return value
+        return value if self.ranks is None else self.ranks.maximum(value)
+
+    def global_total(self, values):
+        """The sum over the ranks of a number or an array (every rank the same shape);
+        on one process ``values`` itself."""
+        return values if self.ranks is None else self.ranks.total(values)
+
+    def everywhere(self, value) -> list:
+        """Every rank's ``value`` on every rank, in rank order; ``[value]`` on one
+        process."""
+        return [value] if self.ranks is None else self.ranks.allgather(value)
 
 
 class Case(Plugin):

@@ -69,16 +69,19 @@ class Open(Wall):
     def _inflow(self, time: float, positions: np.ndarray) -> np.ndarray:
         """The conserved state ``(M, nvar)`` the inflow faces impose at ``positions``."""
         names = self.equation.primitive_variables
-        if positions.shape[0] == 0:
+        if all(kind != "inflow" for _, kind, *_ in self.open):
             return np.empty((0, len(names)))
         given = self.domain.inflow
         if given is None and self.case is not None:
             given = self.case.inflow(self.equation, time, positions)
+        # Refused on every rank alike, with or without inflow particles of its own.
         if given is None:
             face = next(name for name, kind, *_ in self.open if kind == "inflow")
             raise ConfigError(f"[domain] faces.{face} = 'inflow' needs a state: set "
                               f"[domain] inflow = {{{', '.join(n + ' = ...' for n in names)}}}"
                               f" (the case gives none)")
+        if positions.shape[0] == 0:
+            return np.empty((0, len(names)))
         primitive = np.empty((positions.shape[0], len(names)))
         for c, name in enumerate(names):
             primitive[:, c] = given[name]
@@ -106,18 +109,26 @@ class Open(Wall):
                 self.particles_left[f] = attributes[f"particles_left_through_{name}"]
             return state
         face, _ = self._regions(state.positions)
-        if np.any(face >= 0):
-            i = int(np.flatnonzero(face >= 0)[0])
+        beyond = np.flatnonzero(face >= 0)
+        offender = None
+        if beyond.size:
+            i = beyond[np.argmin(state.ids[beyond])]
+            offender = (int(state.ids[i]), state.positions[i], int(face[i]))
+        offenders = [o for o in self.everywhere(offender) if o is not None]
+        if offenders:
+            i, position, f = min(offenders, key=lambda o: o[0])
             raise ConfigError(f"initial state: particle {i} at "
-                              f"({', '.join(f'{v:g}' for v in state.positions[i])}) lies "
-                              f"beyond the {self.open[face[i]][1]} face {self.open[face[i]][0]}")
+                              f"({', '.join(f'{v:g}' for v in position)}) lies "
+                              f"beyond the {self.open[f][1]} face {self.open[f][0]}")
         positions, volumes, conserved = [state.positions], [state.volumes], [state.conserved]
-        sources = []
+        sources, ids = [], [state.ids]
+        self.next_id = int(self.global_maximum(state.ids.max(initial=-1))) + 1
         for f, (name, kind, axis, plane, inward) in enumerate(self.open):
             inside = (state.positions[:, axis] - plane) * inward
             self.width[f] = self._buffer_width(state, inside, reach, evaluations)
             band = np.flatnonzero(inside < self.width[f])
-            if band.size == 0:
+            copied = np.sort(np.concatenate(self.everywhere(state.ids[band])))
+            if copied.size == 0:
                 raise ConfigError(f"no particle lies within {self.width[f]:g} of the "
                                   f"{kind} face {name}")
             copies = state.positions[band].copy()
@@ -128,13 +139,13 @@ class Open(Wall):
             sources.append(band)
             volumes.append(state.volumes[band])
             conserved.append(states)
+            # Numbered in the order of the ids they copy, whichever rank holds them.
+            ids.append(self.next_id + np.searchsorted(copied, state.ids[band]))
+            self.next_id += copied.size
         self._copies = np.concatenate(sources)
-        self.next_id = int(state.ids.max()) + 1
-        added = self._copies.size
-        ids = np.concatenate([state.ids, np.arange(self.next_id, self.next_id + added)])
-        self.next_id += added
         new = ParticleState(np.concatenate(positions), np.concatenate(volumes),
-                            np.concatenate(conserved), ids, state.time, state.step)
+                            np.concatenate(conserved), np.concatenate(ids), state.time,
+                            state.step)
         self._extrapolate(new, self._regions(new.positions)[0])
         self._check_inflow_direction(new)
         return new
@@ -158,20 +169,22 @@ class Open(Wall):
             return float(self.domain.buffer)
         depth = (evaluations + 1) * reach
         near = inside < depth
-        spacing = float(np.median(particle_spacing(state.volumes[near], state.dimension)))
+        spacing = float(np.median(np.concatenate(self.everywhere(
+            particle_spacing(state.volumes[near], state.dimension)))))
         return math.ceil(depth / spacing * (1.0 - 1e-9)) * spacing
 
     def _check_inflow_direction(self, state):
         face, _ = self._regions(state.positions)
         velocity = self.kernels.velocities(state.conserved, state.dimension)
         for f, (name, kind, axis, _, inward) in enumerate(self.open):
-            mine = face == f
-            if kind == "inflow" and np.any(mine):
-                speed = velocity[mine, axis] * inward
-                if speed.min() <= 0.0:
-                    raise ConfigError(f"[domain] faces.{name} = 'inflow': the imposed "
-                                      f"velocity's component into the box is "
-                                      f"{speed.min():g}; it must be positive")
+            if kind != "inflow":
+                continue
+            speed = -self.global_maximum(-np.min(velocity[face == f, axis] * inward,
+                                                 initial=np.inf))
+            if speed <= 0.0:
+                raise ConfigError(f"[domain] faces.{name} = 'inflow': the imposed "
+                                  f"velocity's component into the box is "
+                                  f"{speed:g}; it must be positive")
 
     def extend(self, positions, volumes, conserved, margin):
         if self.open and margin > self.width.min():
@@ -183,9 +196,12 @@ class Open(Wall):
     def update(self, previous, new, dt):
         before, _ = self._regions(previous.positions)
         buffer = np.flatnonzero(before >= 0)
+        # What this rank's particles carried through each face (then summed over the
+        # ranks): the extensive conserved quantities and, last, the particle count.
+        left = np.zeros((len(self.open), self.left.shape[1] + 1))
         gained = (new.volumes[buffer, None] * new.conserved[buffer]
                   - previous.volumes[buffer, None] * previous.conserved[buffer])
-        np.add.at(self.left, before[buffer], gained)
+        np.add.at(left[:, :-1], before[buffer], gained)
         inflow = np.array([kind == "inflow" for _, kind, *_ in self.open] + [False])
         # The layers move with the velocity of their states at the start of the step,
         # untouched by the truncated support at their far edge.
@@ -201,11 +217,14 @@ class Open(Wall):
 
         extensive = new.volumes[:, None] * new.conserved
         leaving = np.flatnonzero((before < 0) & (after >= 0))
-        np.add.at(self.left, after[leaving], extensive[leaving])
-        np.add.at(self.particles_left, after[leaving], 1)
+        np.add.at(left[:, :-1], after[leaving], extensive[leaving])
+        np.add.at(left[:, -1], after[leaving], 1.0)
         entering = np.flatnonzero((before >= 0) & (after < 0))
-        np.subtract.at(self.left, before[entering], extensive[entering])
-        np.subtract.at(self.particles_left, before[entering], 1)
+        np.subtract.at(left[:, :-1], before[entering], extensive[entering])
+        np.subtract.at(left[:, -1], before[entering], 1.0)
+        left = self.global_total(left)
+        self.left += left[:, :-1]
+        self.particles_left += np.rint(left[:, -1]).astype(np.int64)
         self._extrapolate(new, after)
 
         fed = entering[inflow[before[entering]]]
@@ -214,8 +233,11 @@ class Open(Wall):
             mine = before[fed] == f
             spawned[mine, axis] -= inward * self.width[f]
         kept = np.flatnonzero((after < 0) | (depth <= self.width[np.maximum(after, 0)]))
-        ids = np.arange(self.next_id, self.next_id + fed.size)
-        self.next_id += fed.size
+        # A new particle is numbered in the order of the ids of the particles it
+        # follows into the box, whichever rank holds them.
+        followed = np.sort(np.concatenate(self.everywhere(new.ids[fed])))
+        ids = self.next_id + np.searchsorted(followed, new.ids[fed])
+        self.next_id += followed.size
         return ParticleState(np.concatenate([new.positions[kept], spawned]),
                              np.concatenate([new.volumes[kept], new.volumes[fed]]),
                              np.concatenate([new.conserved[kept],
@@ -227,15 +249,26 @@ class Open(Wall):
         the state of the box particle nearest its mirror image in the face (its volume
         stays the one it left the box with, which its spacing in the layer keeps)."""
         for f, (_, kind, axis, plane, inward) in enumerate(self.open):
+            if kind != "outflow":
+                continue
             mine = np.flatnonzero(regions == f)
             box = np.flatnonzero((regions < 0) & ((state.positions[:, axis] - plane) * inward
                                                   <= self.width[f]))
-            if kind != "outflow" or mine.size == 0 or box.size == 0:
+            # The box's layer at the face from every rank, in the order of the ids: the
+            # nearest one (the first of equally near ones) is the same on any number
+            # of ranks.
+            layer = self.everywhere((state.ids[box], state.positions[box],
+                                     state.conserved[box]))
+            ids = np.concatenate([part[0] for part in layer])
+            if mine.size == 0 or ids.size == 0:
                 continue
+            order = np.argsort(ids)
+            positions = np.concatenate([part[1] for part in layer])[order]
+            conserved = np.concatenate([part[2] for part in layer])[order]
             mirrored = state.positions[mine].copy()
             mirrored[:, axis] = 2.0 * plane - mirrored[:, axis]
-            _, nearest = cKDTree(state.positions[box]).query(mirrored)
-            state.conserved[mine] = state.conserved[box[nearest]]
+            _, nearest = cKDTree(positions).query(mirrored)
+            state.conserved[mine] = conserved[nearest]
 
     def fluid(self, positions: np.ndarray) -> np.ndarray:
         """Which particles ``(M,)`` are in the box (not in a buffer)."""

@@ -98,6 +98,12 @@ OTHERS = {
     "closed-ep1": [*CASES["ep1"], "scheme.geometry=closed"],
     "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
                                  "scheme.geometry=closed"],
+    # Open faces: particles enter and leave on whichever rank holds the face's layer.
+    "wind-tunnel": ["case.name=wind-tunnel", "case.dx=0.05", "integrator.t_end=0.3"],
+    "sod-outflow-ader": ["case.name=sod", "case.dx=0.01", "integrator.t_end=0.3",
+                         "domain.buffer=0.3",
+                         'domain.faces={ x_lower = "outflow", x_upper = "outflow" }',
+                         *SCHEMES["ader-weno-2"]],
 }
 RUNS = {**{f"{case}-{scheme}": [*CASES[case], *SCHEMES[scheme]]
            for case in CASES for scheme in SCHEMES}, **OTHERS}
@@ -119,10 +125,14 @@ def test_one_two_and_three_ranks_end_in_the_same_state(tmp_path, run):
         assert many["attributes"]["step"] == one["attributes"]["step"] > 1
         assert many["attributes"]["ranks"] == ranks
         assert _relative_difference(one, many) < 1e-12, (ranks, _relative_difference(one, many))
-        for name in ("B_divergence_mean", "B_divergence_max"):
-            if name in one["attributes"]:
-                assert many["attributes"][name] == pytest.approx(one["attributes"][name],
-                                                                 rel=1e-12)
+        if "particles_left_through_x_upper" in one["attributes"]:
+            assert one["attributes"]["particles_left_through_x_upper"] > 0
+        # The divergence diagnostic of GLM-MHD, what left through open faces.
+        for name in one["attributes"]:
+            if name.startswith(("B_divergence", "left_through", "particles_left", "open_")):
+                expected = np.asarray(one["attributes"][name], float)
+                np.testing.assert_allclose(many["attributes"][name], expected, rtol=0.0,
+                                           atol=1e-12 * np.abs(expected).max())
 
 
 @needs_mpi
@@ -204,11 +214,11 @@ def test_bad_input_under_mpiexec_is_one_line_and_status_2(tmp_path):
 @needs_mpi
 def test_what_runs_on_one_process_only_is_refused_under_mpi(tmp_path):
     config = tmp_path / "run.toml"
-    config.write_text('[case]\nname = "wind-tunnel"\n[integrator]\nname = "rk3"\n'
+    config.write_text('[case]\nname = "hydrostatic-tank"\n[integrator]\nname = "rk3"\n'
                       't_end = 0.01\n')
     result = _launch(2, "run", str(config), check=False)
     assert result.returncode == 2
-    assert "inflow and outflow faces add and remove particles on one process" in result.stderr
+    assert "[reconstruction] name = 'hydrostatic' moves a wall image's" in result.stderr
 
 
 def test_morton_keys_interleave_the_axes_and_clamp_outside_the_box():
