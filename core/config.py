@@ -145,16 +145,20 @@ class OutputSection(_Section):
 
 
 class ParallelSection(BaseModel):
-    """How a run uses the machine: threads per process and, across MPI ranks, when the
-    particles are re-cut into pieces of equal count."""
+    """How a run uses the machine: threads per process and, across MPI ranks, what the
+    pieces of the particles balance and when they are re-cut."""
 
     model_config = ConfigDict(extra="forbid", strict=True)
     threads: int | None = Field(None, ge=1, description="numba threads per process (per "
                                 "rank under MPI); default: numba's (NUMBA_NUM_THREADS or "
                                 "the cores)")
+    balance: Literal["cost", "count"] = Field(
+        "cost", description="MPI: cut the Morton curve into pieces of equal measured "
+                            "cost (each rank's computing time, without its waits for "
+                            "the others) or of equal particle count")
     imbalance: float = Field(1.1, gt=1.0, description="MPI: re-cut the Morton curve when "
-                             "the largest rank holds more than this times the mean "
-                             "particle count")
+                             "the largest rank's cost (or count) is more than this times "
+                             "the mean")
 
 
 class CallbackSection(_Section):

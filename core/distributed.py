@@ -2,8 +2,8 @@
 through the boundary's ghosts, and the reductions a time loop needs.
 
 Each rank owns the particles whose Morton keys (in a box fixed for the run) fall in
-its contiguous piece of the curve; the pieces hold equal particle counts when cut
-(:class:`Decomposition`). A right-hand side sees the remote particles within its
+its contiguous piece of the curve; the pieces hold equal measured cost (or equal
+particle counts) when cut (:class:`Decomposition`). A right-hand side sees the remote particles within its
 margin as ghosts (:class:`Halo`, wrapping the run's boundary): positions, volumes and
 conserved variables travel with the ghosts, and every per-particle quantity a scheme
 extends from its locals to its ghosts (``ExtendedParticles.of_locals``: reconstruction
@@ -15,7 +15,8 @@ pairs with periodic images are (docs/theory.md, "Runs across ranks").
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -81,43 +82,53 @@ class Ranks:
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
         # The bytes of the arrays this rank sent to others (tests/benchmarks/bench_mpi.py).
         self.sent_bytes = 0
+        # Seconds spent in the collective operations (waiting for the other ranks, and
+        # the transfers): a step's time less this is what the rank computed.
+        self.communicating = 0.0
+
+    def _timed(self, operation, *arguments, **options):
+        start = time.perf_counter()
+        try:
+            return operation(*arguments, **options)
+        finally:
+            self.communicating += time.perf_counter() - start
 
     @property
     def root(self) -> bool:
         return self.rank == 0
 
     def maximum(self, value: float) -> float:
-        return self.comm.allreduce(float(value), op=self._mpi.MAX)
+        return self._timed(self.comm.allreduce, float(value), op=self._mpi.MAX)
 
     def total(self, values):
         """The sum over the ranks of a number or an array (every rank the same shape)."""
         if np.isscalar(values):
-            return self.comm.allreduce(values, op=self._mpi.SUM)
+            return self._timed(self.comm.allreduce, values, op=self._mpi.SUM)
         values = np.ascontiguousarray(values)
         out = np.empty_like(values)
-        self.comm.Allreduce(values, out, op=self._mpi.SUM)
+        self._timed(self.comm.Allreduce, values, out, op=self._mpi.SUM)
         return out
 
     def allgather(self, value) -> list:
-        return self.comm.allgather(value)
+        return self._timed(self.comm.allgather, value)
 
     def gather(self, value) -> list | None:
         """Every rank's ``value`` on rank 0, in rank order; None on the others."""
-        return self.comm.gather(value, root=0)
+        return self._timed(self.comm.gather, value, root=0)
 
     def exchange(self, outgoing: list) -> list:
         """``outgoing[r]`` to rank r (arrays, tuples of arrays or None); returns what
         each rank sent to this one."""
         self.sent_bytes += sum(_array_bytes(item) for r, item in enumerate(outgoing)
                                if r != self.rank)
-        return self.comm.alltoall(outgoing)
+        return self._timed(self.comm.alltoall, outgoing)
 
     def broadcast(self, value):
-        return self.comm.bcast(value, root=0)
+        return self._timed(self.comm.bcast, value, root=0)
 
     def scatter(self, values: list | None):
         """``values[r]`` from rank 0 to rank r (``values`` is read on rank 0 only)."""
-        return self.comm.scatter(values, root=0)
+        return self._timed(self.comm.scatter, values, root=0)
 
     def abort(self, status: int) -> None:
         self.comm.Abort(status)
@@ -134,6 +145,9 @@ def _array_bytes(item) -> int:
 # Bits of a Morton key per axis: 62 bits in all, so that keys and the cut points one
 # past the last key fit in int64.
 KEY_BITS = {1: 62, 2: 31, 3: 20}
+# Steps over which the ranks' computing times are summed before they are compared: a
+# single step's time is too noisy on a shared machine to re-cut on.
+COST_WINDOW = 10
 
 
 @njit(cache=True)
@@ -158,34 +172,57 @@ def morton_keys(positions, lower, length, bits):
 @dataclass
 class Decomposition:
     """The run's pieces of the Morton curve of the box ``lower .. upper``: rank r owns
-    the keys in ``[cuts[r - 1], cuts[r])``; re-cut to equal counts when the largest
-    rank holds more than ``imbalance`` times the mean."""
+    the keys in ``[cuts[r - 1], cuts[r])``. The first cut gives the ranks equal counts.
+    With ``balance = "cost"``, the computing time each rank reports (:meth:`measure`)
+    is judged over every COST_WINDOW steps: when the largest is more than
+    ``imbalance`` times the mean, the curve is re-cut to equal cost, each rank's time
+    spread evenly over its particles. With ``"count"`` (and before any time is
+    reported) it is re-cut to equal counts when the largest count is out of balance."""
 
     ranks: Ranks
     lower: np.ndarray
     upper: np.ndarray
     imbalance: float
+    balance: str = "cost"
     cuts: np.ndarray | None = None
+    # Seconds computed and steps measured since the last judgement of the costs;
+    # whether any were.
+    computed: float = 0.0
+    measured: int = 0
+    timed: bool = False
+    # Per cut, (the step's index among the migrations, "count" or "cost").
+    history: list = field(default_factory=list)
+    migrations: int = 0
+
+    def measure(self, seconds: float) -> None:
+        """Add the seconds this rank computed in a step (its time without its waits in
+        collective operations)."""
+        self.computed += seconds
+        self.measured += 1
+        self.timed = True
 
     def keys(self, positions: np.ndarray) -> np.ndarray:
         d = positions.shape[1]
         length = np.where(self.upper > self.lower, self.upper - self.lower, 1.0)
         return morton_keys(np.ascontiguousarray(positions), self.lower, length, KEY_BITS[d])
 
-    def _cut(self, keys: np.ndarray) -> np.ndarray:
-        """Cut points that give each rank an equal share of the particles: for each
-        k < R, the smallest key c_k with at least k N / R particles below it
-        (bisection on the key, one reduction per bit)."""
+    def _cut(self, keys: np.ndarray, weight: float = 1.0) -> np.ndarray:
+        """Cut points that give each rank an equal share of the particles' weights
+        (``weight`` for each of this rank's): for each k < R, the smallest key c_k
+        with at least k W / R of the total weight W below it (bisection on the key,
+        one reduction per bit)."""
         size = self.ranks.size
         ordered = np.sort(keys)
-        total = self.ranks.total(ordered.size)
+        total = self.ranks.total(float(ordered.size * weight))
         target = np.arange(1, size) * total / size
         low = np.zeros(size - 1, np.int64)
         high = np.full(size - 1, np.int64(1) << 62)
         while np.any(low < high):
             middle = low + (high - low) // 2
-            below = self.ranks.total(np.searchsorted(ordered, middle, side="left"))
-            enough = below >= target
+            below = self.ranks.total(weight * np.searchsorted(ordered, middle,
+                                                              side="left").astype(float))
+            # Round-off in the sums must not move a cut off a balanced count.
+            enough = below >= target * (1.0 - 1e-12)
             high = np.where(enough, middle, high)
             low = np.where(enough, low, middle + 1)
         return low
@@ -197,12 +234,20 @@ class Decomposition:
         keys = self.keys(state.positions)
         size = self.ranks.size
         if self.cuts is None:
-            self.cuts = self._cut(keys)
-        owners = np.searchsorted(self.cuts, keys, side="right")
-        counts = self.ranks.total(np.bincount(owners, minlength=size))
-        if counts.max() > self.imbalance * counts.mean():
-            self.cuts = self._cut(keys)
+            self._recut(keys, "count")
+        elif self.balance == "cost" and self.timed:
+            if self.measured >= COST_WINDOW:
+                costs = np.asarray(self.ranks.allgather(self.computed))
+                if costs.max() > self.imbalance * costs.mean():
+                    self._recut(keys, "cost", self.computed / max(state.size, 1))
+                self.computed, self.measured = 0.0, 0
+        else:
             owners = np.searchsorted(self.cuts, keys, side="right")
+            counts = self.ranks.total(np.bincount(owners, minlength=size))
+            if counts.max() > self.imbalance * counts.mean():
+                self._recut(keys, "count")
+        self.migrations += 1
+        owners = np.searchsorted(self.cuts, keys, side="right")
         me = self.ranks.rank
         order = np.argsort(owners, kind="stable")
         starts = np.searchsorted(owners[order], np.arange(size + 1))
@@ -221,6 +266,10 @@ class Decomposition:
                         state.ids[stay])
         return ParticleState(*(np.concatenate([part[k] for part in incoming])
                                for k in range(4)), state.time, state.step)
+
+    def _recut(self, keys: np.ndarray, by: str, weight: float = 1.0) -> None:
+        self.cuts = self._cut(keys, weight)
+        self.history.append((self.migrations, by))
 
     def distribute(self, state: ParticleState) -> ParticleState:
         """This rank's piece of a ``state`` every rank holds whole (a case's initial

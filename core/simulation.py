@@ -48,7 +48,8 @@ class Simulation:
         if self.ranks is not None:
             lower, upper = decomposition_box(self.domain, state)
             self.decomposition = Decomposition(self.ranks, lower, upper,
-                                               config.parallel.imbalance)
+                                               config.parallel.imbalance,
+                                               config.parallel.balance)
             state = self.decomposition.distribute(state)
         self.particle_kernels = ParticleKernels(self.equation)
         state = self.boundary.start(state, case, attributes or {}, reach=self._reach(state),
@@ -235,10 +236,14 @@ class Simulation:
                 break
             if self.decomposition is not None:
                 self.state = self.decomposition.migrate(self.state)
+                began = (wallclock.perf_counter(), self.ranks.communicating)
             sort_by_cell(self.state, self.scheme)
             previous, self.step_limit = self.state, None
             new, dt = self.integrator.step(previous, self.scheme, self._choose_dt)
             new = self.boundary.update(previous, new, dt)
+            if self.decomposition is not None:
+                self.decomposition.measure(wallclock.perf_counter() - began[0]
+                                           - (self.ranks.communicating - began[1]))
             for callback in self.callbacks:
                 callback.after_step(self, previous, new, dt)
             self.state = new

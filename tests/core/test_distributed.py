@@ -204,6 +204,46 @@ def test_migration_keeps_every_particle_and_id_and_balances_the_counts(tmp_path)
     assert output.count("owned 1") == 3, output
 
 
+COST_SCRIPT = """
+import numpy as np
+from sphfv.core.distributed import COST_WINDOW, Decomposition, world
+from sphfv.core.state import ParticleState
+
+ranks = world(required=True)
+rng = np.random.default_rng(ranks.rank)
+n = 1000
+state = ParticleState(rng.random((n, 2)), np.full(n, 0.5), np.zeros((n, 1)),
+                      np.arange(n) + n * ranks.rank)
+decomposition = Decomposition(ranks, np.zeros(2), np.ones(2), imbalance=1.1)
+state = decomposition.migrate(state)
+# Rank 0's particles cost three times the others' per step: each particle carries the
+# cost its rank reports for it.
+per_particle = 3e-6 if ranks.rank == 0 else 1e-6
+state.conserved[:, 0] = per_particle
+for _ in range(COST_WINDOW):
+    decomposition.measure(per_particle * state.size)
+state = decomposition.migrate(state)
+costs = ranks.allgather(float(state.conserved[:, 0].sum()))
+if ranks.root:
+    print(f"cuts {decomposition.history}", flush=True)
+    print(f"imbalance {max(costs) / np.mean(costs)}", flush=True)
+"""
+
+
+@needs_mpi
+def test_a_rank_that_computes_longer_gets_fewer_particles_at_the_next_cut(tmp_path):
+    script = tmp_path / "cost.py"
+    script.write_text(COST_SCRIPT)
+    result = subprocess.run(["mpiexec", "-n", "3", sys.executable, str(script)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    output = result.stdout
+    # Cut to equal counts, then, the costs measured 1.67 x their mean on rank 0,
+    # re-cut to equal cost: within one particle's cost (3e-6 of a mean 1.67e-3).
+    assert "cuts [(0, 'count'), (1, 'cost')]" in output, output
+    assert float(re.search(r"imbalance (\S+)", output).group(1)) <= 1.0 + 2 * 3e-6 / 1.67e-3
+
+
 @needs_mpi
 def test_bad_input_under_mpiexec_is_one_line_and_status_2(tmp_path):
     result = _launch(2, "run", str(tmp_path / "missing.toml"), check=False)
