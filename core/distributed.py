@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .errors import ClosureError, ConfigError
+from .errors import ConfigError
 from .records import ExtendedParticles
 from .state import ParticleState
 from .surroundings import Boundary
@@ -495,37 +495,3 @@ def gather_state(ranks: Ranks, state: ParticleState, *extra: np.ndarray,
     whole = ParticleState(columns[0], columns[1], columns[2], columns[3], state.time,
                           state.step)
     return whole, columns[4:]
-
-
-def solve_on_rank_0(ranks: Ranks, closure, hood, residual: np.ndarray, scale: float,
-                    ids: np.ndarray, edge: np.ndarray) -> np.ndarray:
-    """The closed geometry's correction ``lambda (N, d)`` of this rank's particles,
-    solved on rank 0 over the pair graph of all ranks (``Closure.solve`` on one
-    process): each rank sends its rows of the graph in global indices (the locals of
-    rank r numbered after those of the ranks before it), its residuals, ids and edge
-    marks, and receives its part of the solution. The graph and the solve are rank 0's
-    alone, as a snapshot is (docs/configuration.md)."""
-    n = hood.size
-    first = int(np.sum(ranks.allgather(n)[:ranks.rank]))
-    index = hood.of_locals(np.arange(first, first + n, dtype=np.int64))
-    offsets, columns = closure.adjacency(hood.neighbours, hood.counts, index, n)
-    parts = ranks.gather((offsets, columns, residual, ids, edge))
-    pieces = None
-    if ranks.root:
-        starts = np.cumsum([0] + [part[0][-1] for part in parts])
-        offsets = np.concatenate([[0]] + [part[0][1:] + start
-                                          for part, start in zip(parts, starts)])
-        try:
-            correction = closure.solve_rows(
-                offsets, np.concatenate([part[1] for part in parts]),
-                np.concatenate([part[2] for part in parts]), scale,
-                np.concatenate([part[3] for part in parts]),
-                np.concatenate([part[4] for part in parts]))
-            bounds = np.cumsum([0] + [part[3].size for part in parts])
-            pieces = [(correction[bounds[r]:bounds[r + 1]], None) for r in range(ranks.size)]
-        except ClosureError as error:
-            pieces = [(None, str(error))] * ranks.size
-    correction, failure = ranks.scatter(pieces)
-    if failure is not None:
-        raise ClosureError(failure)
-    return correction

@@ -39,9 +39,9 @@ DIM = None  # bound per specialisation
 def adjacency(neighbours, counts, index, n_local, offsets, columns):
     """The pair graph of the half lists as full rows over the local particles:
     ``offsets (N + 1,)`` and ``columns`` (filled up to ``offsets[N]``, sized by the
-    caller as ``2 * counts.sum()``), each entry the ``index (M,)`` of the particle a row
-    stands for: the local particles' own (``source`` on one process, where a ghost
-    neighbour is its source particle; across MPI ranks the rows' global indices).
+    caller as ``2 * counts.sum()``), each entry the ``index (M,)`` of the neighbour:
+    ``source`` on one process, where a ghost neighbour's column is its source
+    particle's; across MPI ranks the neighbour's own row among the extended particles.
     Returns the number of entries."""
     degree = np.zeros(n_local, np.int64)
     for i in range(n_local):
@@ -83,8 +83,10 @@ def widen(neighbours, counts, n_local, marked, out):
 
 @njit(cache=True, parallel=PARALLEL)
 def laplacian(offsets, columns, x, out):
-    """``out = L x`` for ``x (N, DIM)``: ``(L x)_i = sum_j (x_i - x_j)`` over i's row."""
-    for i in prange(x.shape[0]):
+    """``out = L x`` on the N rows of the graph, for ``x (M, DIM)``, M >= N (the rows'
+    own values first, then those of the columns beyond them: a distributed run's halo):
+    ``(L x)_i = sum_j (x_i - x_j)`` over i's row."""
+    for i in prange(offsets.shape[0] - 1):
         for a in range(DIM):
             out[i, a] = 0.0
         for k in range(offsets[i], offsets[i + 1]):
@@ -99,7 +101,7 @@ def _residual(offsets, columns, x, b, unknown, out):
     |component| of it."""
     laplacian(offsets, columns, x, out)
     largest = 0.0
-    for i in prange(x.shape[0]):
+    for i in prange(out.shape[0]):
         for a in range(DIM):
             out[i, a] = (-b[i, a] - out[i, a]) if unknown[i] else 0.0
             largest = max(largest, abs(out[i, a]))
@@ -135,11 +137,12 @@ def _dots(x, y, out):
 @njit(cache=True, parallel=PARALLEL)
 def _product(offsets, columns, direction, unknown, product, pap):
     """``product = L direction`` on the unknowns (zero on the held particles) and
-    ``pap[a] = sum_i direction[i, a] product[i, a]``, in one parallel region."""
+    ``pap[a] = sum_i direction[i, a] product[i, a]`` over the rows, in one parallel
+    region (``direction (M, DIM)`` as x of :func:`laplacian`)."""
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
-    for i in prange(direction.shape[0]):
+    for i in prange(product.shape[0]):
         for a in range(DIM):
             product[i, a] = 0.0
         if unknown[i]:
@@ -186,40 +189,50 @@ def _new_direction(residual, direction, beta):
             direction[i, a] = residual[i, a] + beta[a] * direction[i, a]
 
 
-@njit(cache=True)
-def conjugate_gradients(offsets, columns, b, unknown, x, tolerance, max_iterations, work):
+def _same(values):
+    return values
+
+
+def conjugate_gradients(offsets, columns, b, unknown, x, tolerance, max_iterations,
+                        extend=_same, total=_same, maximum=_same):
     """Solve ``(L x)_i = -b_i`` on the particles with ``unknown[i]``, with x held at its
     initial value on the others (a Dirichlet condition; with none held, L is singular
     and the consistent system is solved up to a constant), for every component by
     conjugate gradients from the initial ``x (N, DIM)``, until the largest residual
     component (recomputed from x, not the recursive one) is at most ``tolerance``.
-    ``work (3, N, DIM)`` is scratch. Returns ``(iterations, largest residual)``;
-    ``iterations > max_iterations`` means not converged. Three parallel regions per
-    iteration: each costs a wake-up of numba's threads, which on a loaded machine
-    waits for a core."""
-    residual, direction, product = work[0], work[1], work[2]
-    rr = np.empty(DIM)
-    rr_new = np.empty(DIM)
-    pap = np.empty(DIM)
-    beta = np.empty(DIM)
+    Returns ``(iterations, largest residual)``; ``iterations > max_iterations`` means
+    not converged.
+
+    On one process the columns index the rows. Across MPI ranks each rank holds its
+    rows: ``extend`` gives a local ``(N, DIM)`` array's values on the columns (the
+    halo's from their owners), ``total`` and ``maximum`` reduce over the ranks, so that
+    every rank takes the same iterations. An iteration is one extension, three
+    compiled parallel regions (each a wake-up of numba's threads) and three
+    reductions."""
+    residual, direction, product = np.empty_like(x), np.empty_like(x), np.empty_like(x)
+    rr, pap, rr_new = np.empty(DIM), np.empty(DIM), np.empty(DIM)
     iterations = 0
     while True:
-        largest = _residual(offsets, columns, x, b, unknown, residual)
+        largest = maximum(_residual(offsets, columns, extend(x), b, unknown, residual))
         if largest <= tolerance or iterations > max_iterations:
             return iterations, largest
         direction[:] = residual
         _dots(residual, residual, rr)
+        rr = total(rr)
         # Restarted from the true residual whenever the recursive one says converged:
         # the recursion drifts from the true residual by round-off.
         while iterations <= max_iterations:
             iterations += 1
-            _product(offsets, columns, direction, unknown, product, pap)
-            if _update(x, residual, direction, product, rr, pap, rr_new) <= 0.5 * tolerance:
+            _product(offsets, columns, extend(direction), unknown, product, pap)
+            pap = total(pap)
+            largest = maximum(_update(x, residual, direction, product, rr, pap, rr_new))
+            rr_new = total(rr_new)
+            if largest <= 0.5 * tolerance:
                 break
-            for a in range(DIM):
-                beta[a] = rr_new[a] / rr[a] if rr[a] > 0.0 else 0.0
-                rr[a] = rr_new[a]
+            beta = np.where(rr > 0.0, rr_new / np.where(rr > 0.0, rr, 1.0), 0.0)
+            rr = rr_new.copy()
             _new_direction(residual, direction, beta)
+
 
 class Closure:
     """The closed geometry's correction ``lambda (N, d)`` for one run: solves
@@ -239,30 +252,21 @@ class Closure:
         self.most_iterations = 0
 
     def solve(self, closure: np.ndarray, scale: float, neighbours: np.ndarray,
-              counts: np.ndarray, source: np.ndarray, n_local: int, ids: np.ndarray,
-              edge: np.ndarray) -> np.ndarray:
+              counts: np.ndarray, index: np.ndarray, n_local: int, ids: np.ndarray,
+              edge: np.ndarray, ranks=None, extend=None) -> np.ndarray:
         """``lambda (N, d)`` for the kernel closure residuals ``closure (N, d)`` =
         ``sum_j A_ij`` on the half pair lists, with ``scale`` the largest
         ``sum_j |A_ij|``; the particles marked ``edge (N,)`` keep ``lambda = 0`` and
-        are not closed (their residual is their boundary face). Raises ClosureError if
-        conjugate gradients do not reach ``tolerance * scale`` within
-        ``max_iterations``."""
-        offsets, columns = self.adjacency(neighbours, counts, source, n_local)
-        return self.solve_rows(offsets, columns, closure, scale, ids, edge)
-
-    def adjacency(self, neighbours, counts, index, n_local) -> tuple[np.ndarray, np.ndarray]:
-        """``(offsets (N + 1,), columns)``: the full rows of the pair graph of the half
-        lists ``neighbours``, ``counts``, each entry the ``index (M,)`` of its row."""
+        are not closed (their residual is their boundary face). ``index (M,)`` maps a
+        neighbour to its column: on one process the ``source`` of the locals and
+        ghosts (a ghost's column is its source particle's). Across MPI ``ranks``, the
+        columns are the rows of the extended particles (``index = arange(M)``) and
+        ``extend`` (``of_locals``) gives them the locals' values, the halo's from their
+        owners. Raises ClosureError, on every rank alike, if conjugate gradients do not
+        reach ``tolerance * scale`` within ``max_iterations``."""
         offsets = np.empty(n_local + 1, np.int64)
         columns = np.empty(2 * int(counts[:n_local].sum()), np.int64)
         used = self.compiled.adjacency(neighbours, counts, index, n_local, offsets, columns)
-        return offsets, columns[:used]
-
-    def solve_rows(self, offsets, columns, closure, scale, ids, edge) -> np.ndarray:
-        """:meth:`solve` on the pair graph's rows ``offsets``, ``columns`` over the
-        particles of ``ids``."""
-        c = self.compiled
-        n_local = ids.shape[0]
         largest_id = int(ids.max()) + 1 if ids.size else 0
         if self._by_id.shape[0] < largest_id:
             grown = np.zeros((largest_id, self.dimension))
@@ -270,14 +274,17 @@ class Closure:
             self._by_id = grown
         correction = np.ascontiguousarray(self._by_id[ids])
         correction[edge] = 0.0
-        work = np.empty((3, n_local, self.dimension))
         limit = self.tolerance * scale
-        iterations, residual = c.conjugate_gradients(offsets, columns, closure, ~edge, correction,
-                                                     limit, self.max_iterations, work)
+        across = {} if ranks is None else {"extend": extend, "total": ranks.total,
+                                           "maximum": ranks.maximum}
+        iterations, residual = self.compiled.conjugate_gradients(
+            offsets, columns[:used], closure, ~edge, correction, limit, self.max_iterations,
+            **across)
         if iterations > self.max_iterations:
+            particles = n_local if ranks is None else ranks.total(n_local)
             raise ClosureError(f"closed geometry: conjugate gradients left a closure residual "
                                f"of {residual:.3g} (allowed {limit:.3g}) after "
-                               f"{self.max_iterations} iterations on {n_local} particles; "
+                               f"{self.max_iterations} iterations on {particles} particles; "
                                f"raise [scheme] closure_iterations or closure_tolerance")
         self._by_id[ids] = correction
         self.solves += 1

@@ -38,7 +38,6 @@ from pydantic import Field, model_validator
 from ...core.columns import Columns
 from ...core.errors import ConfigError
 from ...core.driver import PairPass, cell_order, neighbourhood
-from ...core.distributed import solve_on_rank_0
 from ...core.geometry import Closure
 from ...core.hookspecs import hookimpl
 from ...core.interfaces import (PairContext, PluginParameters, ReconstructingScheme,
@@ -357,12 +356,11 @@ class Vila(ReconstructingScheme):
                                         edge)
         residual = state.volumes[:, None] * closure
         scale = self.boundary.global_maximum(float(np.max(state.volumes * area, initial=0.0)))
-        if self.boundary.ranks is None:
-            correction = self.closure.solve(residual, scale, hood.neighbours, hood.counts,
-                                            hood.particles.source, n, state.ids, edge)
-        else:
-            correction = solve_on_rank_0(self.boundary.ranks, self.closure, hood, residual,
-                                         scale, state.ids, edge)
+        ranks = self.boundary.ranks
+        index = (hood.particles.source if ranks is None
+                 else np.arange(hood.particles.source.size))
+        correction = self.closure.solve(residual, scale, hood.neighbours, hood.counts, index,
+                                        n, state.ids, edge, ranks, hood.of_locals)
         return correction, edge, shift
 
     def kernel_volumes(self, state) -> np.ndarray:

@@ -5,6 +5,7 @@
     python tests/benchmarks/bench_mpi.py --case ep1-3d --sizes 1e5    # the 3D blast
     python tests/benchmarks/bench_mpi.py --sizes 1e5 --steps 30 --balance count cost
     python tests/benchmarks/bench_mpi.py --sizes 1e5 --steps 40 --balance count cost --shared-core
+    python tests/benchmarks/bench_mpi.py --sizes 1e5 --geometry closed    # the closed geometry
 
 For each size (EP1's disc, or with ``--case ep1-3d`` its ball, at the dx that gives
 about that many particles) and scheme
@@ -45,7 +46,8 @@ SPACING = {"ep1": lambda n: math.sqrt(math.pi * 1.5 ** 2 / n),
            "ep1-3d": lambda n: (4.0 / 3.0 * math.pi * 1.5 ** 3 / n) ** (1.0 / 3.0)}
 
 
-def worker(case: str, scheme: str, dx: float, steps: int, balance: str, pin: bool) -> None:
+def worker(case: str, scheme: str, dx: float, steps: int, balance: str, pin: bool,
+           geometry: str) -> None:
     from sphfv import Simulation
     from sphfv.core.distributed import world
 
@@ -56,7 +58,7 @@ def worker(case: str, scheme: str, dx: float, steps: int, balance: str, pin: boo
         config = {"case": {"name": case, "dx": dx},
                   "integrator": {"t_end": 0.2, "max_steps": steps},
                   "output": {"directory": output, "progress": False},
-                  "parallel": {"balance": balance}}
+                  "parallel": {"balance": balance}, "scheme": {"geometry": geometry}}
         for section, values in SCHEMES[scheme].items():
             config.setdefault(section, {}).update(values)
         # One rank runs the serial code (no halo), the baseline the ranks are measured by.
@@ -84,11 +86,12 @@ def worker(case: str, scheme: str, dx: float, steps: int, balance: str, pin: boo
 
 
 def launch(ranks: int, case: str, scheme: str, dx: float, steps: int, balance: str,
-           shared_core: bool = False) -> dict:
+           geometry: str, shared_core: bool = False) -> dict:
     environment = dict(os.environ, NUMBA_NUM_THREADS="1")
     command = ["mpiexec", "-n", str(ranks), sys.executable, __file__, "--worker",
                "--case", case, "--scheme", scheme, "--dx", repr(dx), "--steps", str(steps),
-               "--balance", balance] + (["--shared-core"] if shared_core else [])
+               "--balance", balance, "--geometry", geometry] + (["--shared-core"] if shared_core
+                                                                else [])
     hog = None
     if shared_core:
         hog = subprocess.Popen([sys.executable, "-c", "while True: pass"],
@@ -112,18 +115,19 @@ def main() -> None:
     parser.add_argument("--case", choices=list(SPACING), default="ep1")
     parser.add_argument("--balance", nargs="+", choices=["cost", "count"], default=["cost"])
     parser.add_argument("--shared-core", action="store_true")
+    parser.add_argument("--geometry", choices=["kernel", "closed"], default="kernel")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--dx", type=float, help=argparse.SUPPRESS)
     arguments = parser.parse_args()
     if arguments.worker:
         worker(arguments.case, arguments.scheme[0], arguments.dx, arguments.steps,
-               arguments.balance[0], arguments.shared_core)
+               arguments.balance[0], arguments.shared_core, arguments.geometry)
         return
     import mpi4py
     import numba
     import numpy
 
-    print(f"case {arguments.case}; numba {numba.__version__}, numpy {numpy.__version__}, mpi4py "
+    print(f"case {arguments.case}, {arguments.geometry} geometry; numba {numba.__version__}, numpy {numpy.__version__}, mpi4py "
           f"{mpi4py.__version__}, Python {sys.version.split()[0]}; one thread per rank"
           + ("; core 0 shared with a busy loop" if arguments.shared_core else ""))
     print("| scheme | particles | ranks | balance | wall s | us / particle / step | "
@@ -133,9 +137,11 @@ def main() -> None:
     for size in arguments.sizes:
         dx = SPACING[arguments.case](size)
         for scheme in arguments.scheme or list(SCHEMES):
-            one = launch(1, arguments.case, scheme, dx, arguments.steps, "count")
+            one = launch(1, arguments.case, scheme, dx, arguments.steps, "count",
+                         arguments.geometry)
             runs = [(1, "-", one)] + [(ranks, balance, launch(ranks, arguments.case, scheme, dx,
                                                               arguments.steps, balance,
+                                                              arguments.geometry,
                                                               arguments.shared_core))
                                       for ranks in arguments.ranks
                                       for balance in arguments.balance]

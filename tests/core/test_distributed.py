@@ -94,7 +94,7 @@ OTHERS = {
     "orszag-tang": ["case.name=orszag-tang", "case.dx=0.3", "integrator.t_end=0.1",
                     *SCHEMES["ader-weno-2"]],
     "standard-sph": [*CASES["ep1"], "scheme.name=standard-sph"],
-    # The closed geometry's solve is gathered on rank 0: free edges, periodic images.
+    # The closed geometry's solve runs on all ranks together: free edges, periodic images.
     "closed-ep1": [*CASES["ep1"], "scheme.geometry=closed"],
     "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
                                  "scheme.geometry=closed"],
