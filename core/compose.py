@@ -60,7 +60,6 @@ def compose(config: RunConfig, dimension: int, registry: Any, ranks=None) -> Com
                           "inflow and outflow faces need moving particles")
     boundary.prepare(equation)
     if ranks is not None:
-        refuse_distributed(config)
         boundary = Halo(boundary, ranks)
     integrator = get("integrator", config.integrator.name)(config.integrator.parameters)
     writer = get("writer", config.output.name)(config.output.parameters,
@@ -76,14 +75,6 @@ def compose(config: RunConfig, dimension: int, registry: Any, ranks=None) -> Com
                   for section in config.callbacks]
     return Components(equation, kernel, riemann, reconstruction, domain, boundary,
                       integrator, writer, scheme, callbacks)
-
-
-def refuse_distributed(config: RunConfig) -> None:
-    """ConfigError for what does not run across MPI ranks yet."""
-    if config.reconstruction.name == "hydrostatic":
-        raise ConfigError("[reconstruction] name = 'hydrostatic' moves a wall image's "
-                          "state from its source's position, which a halo image's rank "
-                          "does not hold: run it without MPI")
 
 
 def refuse_dimension(config: RunConfig, dimension: int, registry: Any) -> None:

@@ -78,13 +78,16 @@ class Hydrostatic(FirstOrder):
         if context.mirror is None:
             return
         n = context.n_local
+        # Every row's source position, a halo image's from the rank that holds its
+        # source (collective across ranks: called whether or not this rank has images).
+        sources = context.of_locals(context.positions[:n])
         images = n + np.flatnonzero((context.mirror[n:] < 0.0).any(axis=1))
         if images.size == 0:
             return
         equation = context.equation
         layout = self.layout(equation)
         primitive = layout.block(out, "own_primitive")
-        displacement = context.positions[images] - context.positions[context.source[images]]
+        displacement = context.positions[images] - sources[images]
         primitive[images] = equation.hydrostatic_states(primitive[images], displacement)
         layout.block(out, "own_conserved")[images] = self._kernels(equation).conserved(
             primitive[images])

@@ -98,6 +98,8 @@ OTHERS = {
     "closed-ep1": [*CASES["ep1"], "scheme.geometry=closed"],
     "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
                                  "scheme.geometry=closed"],
+    # Walls under gravity with the hydrostatic images, a free surface above.
+    "tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3"],
     # Open faces: particles enter and leave on whichever rank holds the face's layer.
     "wind-tunnel": ["case.name=wind-tunnel", "case.dx=0.05", "integrator.t_end=0.3"],
     "sod-outflow-ader": ["case.name=sod", "case.dx=0.01", "integrator.t_end=0.3",
@@ -249,16 +251,6 @@ def test_bad_input_under_mpiexec_is_one_line_and_status_2(tmp_path):
     result = _launch(2, "run", str(tmp_path / "missing.toml"), check=False)
     assert result.returncode == 2, result.stderr
     assert "missing.toml" in result.stderr
-
-
-@needs_mpi
-def test_what_runs_on_one_process_only_is_refused_under_mpi(tmp_path):
-    config = tmp_path / "run.toml"
-    config.write_text('[case]\nname = "hydrostatic-tank"\n[integrator]\nname = "rk3"\n'
-                      't_end = 0.01\n')
-    result = _launch(2, "run", str(config), check=False)
-    assert result.returncode == 2
-    assert "[reconstruction] name = 'hydrostatic' moves a wall image's" in result.stderr
 
 
 def test_morton_keys_interleave_the_axes_and_clamp_outside_the_box():

@@ -5,7 +5,6 @@ configurations and particle sets and assert that only the framework's own errors
 occur and that no case allocates beyond the limits (docs/reliability.md)."""
 
 import copy
-import json
 import time
 import tracemalloc
 from pathlib import Path

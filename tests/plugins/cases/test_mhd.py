@@ -3,7 +3,6 @@ the order of accuracy on an exact Alfvén wave (and the 3D wave's initial state)
 what divergence cleaning does on the Orszag–Tang vortex."""
 
 import numpy as np
-import pytest
 
 from sphfv import Simulation
 from sphfv.core.norms import error_norms, observed_orders
