@@ -262,7 +262,8 @@ class Closure:
         ghosts (a ghost's column is its source particle's). Across MPI ``ranks``, the
         columns are the rows of the extended particles (``index = arange(M)``) and
         ``extend`` (``of_locals``) gives them the locals' values, the halo's from their
-        owners. Raises ClosureError, on every rank alike, if conjugate gradients do not
+        owners; with walls too, ``extend`` gives a wall's image its source's values
+        reflected. Raises ClosureError, on every rank alike, if conjugate gradients do not
         reach ``tolerance * scale`` within ``max_iterations``."""
         offsets = np.empty(n_local + 1, np.int64)
         columns = np.empty(2 * int(counts[:n_local].sum()), np.int64)
@@ -275,8 +276,9 @@ class Closure:
         correction = np.ascontiguousarray(self._by_id[ids])
         correction[edge] = 0.0
         limit = self.tolerance * scale
-        across = {} if ranks is None else {"extend": extend, "total": ranks.total,
-                                           "maximum": ranks.maximum}
+        across = {} if extend is None else {"extend": extend}
+        if ranks is not None:
+            across.update(total=ranks.total, maximum=ranks.maximum)
         iterations, residual = self.compiled.conjugate_gradients(
             offsets, columns[:used], closure, ~edge, correction, limit, self.max_iterations,
             **across)

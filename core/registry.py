@@ -59,6 +59,7 @@ BUILTIN_PLUGINS = (
     "sphfv.plugins.cases.isentropic_vortex",
     "sphfv.plugins.cases.wind_tunnel",
     "sphfv.plugins.cases.tank",
+    "sphfv.plugins.cases.dam_break",
     "sphfv.plugins.writers",
 )
 

@@ -31,9 +31,9 @@ class HydrostaticTank(Case):
         # stays below 0.15, and the density varies by 1 % over the column.
         return {"case": {"dx": 0.025},
                 "equation": {"name": "tait", "c0": 10.0, "rho0": 1.0, "gravity": [0.0, -1.0]},
-                # The conservative form: the free surface pushes with zero pressure
+                # The free surface is a face at zero pressure moving with its particle
                 # (docs/theory.md, "Free surfaces").
-                "scheme": {"name": "vila", "form": "conservative"},
+                "scheme": {"name": "vila", "form": "free-surface"},
                 # Piecewise-constant states are not in balance (docs/theory.md,
                 # "Hydrostatic balance").
                 "reconstruction": {"name": "hydrostatic"},

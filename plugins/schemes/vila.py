@@ -73,10 +73,14 @@ class Vila(ReconstructingScheme):
                                   "V_i V_j (B_i + B_j) grad W_ij with B_i the inverse of "
                                   "sum_j V_j grad W_ij (x) (x_j - x_i) (linear fields exact "
                                   "on a lattice); either geometry")
-        form: Literal["consistent", "conservative"] | None = Field(
-            None, description="kernel geometry only: consistent: eq. (2) with H_i "
-                              "(free-stream preserving; the default); conservative: without "
-                              "it (exactly conservative). The closed geometry is both.")
+        form: Literal["consistent", "conservative", "free-surface"] | None = Field(
+            None, description="consistent: eq. (2) with H_i (free-stream preserving; the "
+                              "default); conservative: without it (exactly conservative); "
+                              "free-surface: conservative, with the volume equation's chi "
+                              "v_i term kept (a truncated support's face moves with the "
+                              "particle at zero pressure). The closed geometry is "
+                              "conservative and consistent: only free-surface applies to "
+                              "it, at its free edge (transmissive without it)")
         motion: Literal["lagrangian", "eulerian", "shifted"] = Field(
             "lagrangian", description="particle velocity: the fluid's (lagrangian), zero "
                                       "(eulerian), or the fluid's plus a shifting velocity "
@@ -112,9 +116,11 @@ class Vila(ReconstructingScheme):
 
         @model_validator(mode="after")
         def _form_of_the_geometry(self):
-            if self.geometry == "closed" and self.form is not None:
-                raise ValueError("form applies to geometry = 'kernel' only: the closed "
-                                 "geometry is conservative and free-stream preserving")
+            if self.geometry == "closed" and self.form not in (None, "free-surface"):
+                raise ValueError(f"form = '{self.form}' applies to geometry = 'kernel' only: "
+                                 f"the closed geometry is conservative and free-stream "
+                                 f"preserving (form = 'free-surface' makes its free edge a "
+                                 f"free surface)")
             return self
 
     def __init__(self, parameters=None, *, equation, kernel, riemann, reconstruction,
@@ -157,10 +163,6 @@ class Vila(ReconstructingScheme):
                               f"degree 2 or more (mls-weno with order 2 or 3): "
                               f"'{reconstruction.name}' has degree {degree}, so its pair "
                               f"fluxes are no better than second order")
-        if self.closed and boundary.mirrors:
-            raise ConfigError("[scheme] geometry = 'closed' does not work with walls yet "
-                              "(its corrections of mirror images are not mirrored): use "
-                              "geometry = 'kernel'")
         self.closure = Closure(dimension, parameters.closure_tolerance,
                                parameters.closure_iterations) if self.closed else None
         self._divergence_pass = None
@@ -180,7 +182,8 @@ class Vila(ReconstructingScheme):
         if cached is not None:
             return cached
         equation, d = self.equation, self.dimension
-        consistent = not self.closed and self.parameters.form != "conservative"
+        form = self.parameters.form
+        consistent = not self.closed and form not in ("conservative", "free-surface")
         time_weights, time_stride = states.time_quadrature()
         # The shifting velocity last: the other columns do not depend on the motion.
         columns = Columns(volume=1, correction=d if self.closed else 0,
@@ -191,7 +194,8 @@ class Vila(ReconstructingScheme):
         cached = self._flux_passes[states] = self._pair_pass(
             {"pair": vila_pair, "particle": vila_particle}, columns, equation.nvar + 1 + d,
             TIME_WEIGHTS=time_weights, TIME_STRIDE=time_stride,
-            HAS_SOURCE=equation.has_source, CONSISTENT=consistent, CLOSED=self.closed,
+            HAS_SOURCE=equation.has_source, CONSISTENT=consistent,
+            MATERIAL_EDGE=form == "free-surface", CLOSED=self.closed,
             CORRECTED=self.corrected,
             SECOND_DIFFERENCE=self.parameters.pair_flux == "third-order",
             equation=self._equation_ns, riemann=self._riemann_ns,
@@ -335,7 +339,7 @@ class Vila(ReconstructingScheme):
         correction[:] = 0.0
         if self.closed:
             lambdas, edge, _ = self._correction(state, hood, renormalisation)
-            correction[:] = hood.of_locals(lambdas)
+            correction[:] = self._of_locals_mirrored(hood, lambdas)
         closure, area, reproduction = np.empty((n, d)), np.empty(n), np.empty((n, d * d))
         self._quality_pass.run(hood, fields, (1.0 if self.closed else 0.0,), self.params,
                                state.conserved, closure, area, reproduction)
@@ -356,12 +360,25 @@ class Vila(ReconstructingScheme):
                                         edge)
         residual = state.volumes[:, None] * closure
         scale = self.boundary.global_maximum(float(np.max(state.volumes * area, initial=0.0)))
-        ranks = self.boundary.ranks
-        index = (hood.particles.source if ranks is None
-                 else np.arange(hood.particles.source.size))
+        ranks, mirror = self.boundary.ranks, hood.particles.mirror
+        if ranks is None and mirror is None:
+            index, extend = hood.particles.source, None
+        else:
+            # A wall's image has its source's lambda reflected (the signed graph
+            # Laplacian of docs/theory.md, "Pair geometry"), so its columns are its own.
+            index = np.arange(hood.particles.source.size)
+            extend = (hood.of_locals if mirror is None
+                      else lambda values: hood.of_locals(values) * mirror)
         correction = self.closure.solve(residual, scale, hood.neighbours, hood.counts, index,
-                                        n, state.ids, edge, ranks, hood.of_locals)
+                                        n, state.ids, edge, ranks, extend)
         return correction, edge, shift
+
+    @staticmethod
+    def _of_locals_mirrored(hood, values):
+        """A local vector ``(N, d)`` on every particle, a wall's images reflected."""
+        extended = hood.of_locals(values)
+        mirror = hood.particles.mirror
+        return extended if mirror is None else extended * mirror
 
     def kernel_volumes(self, state) -> np.ndarray:
         """``1 / sum_j W(r_ij, h_ij)`` (N,) at ``state`` (its volumes give h)."""
@@ -437,12 +454,11 @@ class Vila(ReconstructingScheme):
         if self._geometry_pass is not None:
             correction, edge, shift = self._correction(state, hood, renormalisation)
             if self.closed:
-                fluxes.block(fields, "correction")[:] = hood.of_locals(correction)
+                fluxes.block(fields, "correction")[:] = self._of_locals_mirrored(hood,
+                                                                                 correction)
                 fluxes.block(fields, "edge")[:, 0] = hood.of_locals(edge.astype(float))
             if self.motion == SHIFTED:
-                fluxes.block(fields, "shift")[:] = hood.of_locals(shift)
-                if ext.mirror is not None:
-                    fluxes.block(fields, "shift")[:] *= ext.mirror
+                fluxes.block(fields, "shift")[:] = self._of_locals_mirrored(hood, shift)
             timings["geometry"] = clock() - searched
         geometry_done = clock()
         if midpoints is None:

@@ -17,6 +17,9 @@ equation = riemann = reconstruction = kernel = None  # bound per specialisation
 HAS_SOURCE = False  # bound per specialisation: the equation has a source term
 CONSISTENT = True  # bound per specialisation: the form of the scheme (chi = 1)
 CLOSED = False  # bound per specialisation: the closed geometry's corrected areas
+# Bound per specialisation: the free-surface form, no flux through a particle's open
+# face but its motion in the volume equation (docs/theory.md, "Free surfaces").
+MATERIAL_EDGE = False
 # How the particles move (their velocity w_i): a run-time setting of the flux pass
 # (settings[0]), not a compile-time constant, so that the three motions share one
 # compiled loop.
@@ -212,21 +215,26 @@ def vila_particle(conserved, fields, settings, params, i, accumulated, q, w, vel
         gradient_sum[a] = accumulated[nvar + 1 + a]
     volume = fields[i, VOLUME]
     divergence = accumulated[nvar]
-    # The consistent form's H_i term is, with the closed geometry, the flux of the
-    # particle's own state through its boundary face -sum_j A_ij (transmissive), on the
-    # free edge only: elsewhere the areas are closed.
-    if CONSISTENT or (CLOSED and fields[i, EDGE] > 0.0):
-        equation.flux(q, w, gradient_sum, params, flux)
-        transport = 0.0
+    # The face -sum_j A_ij a particle's areas leave open: every particle's in the kernel
+    # geometry's consistent and free-surface forms, the free edge's in the closed one
+    # (elsewhere its areas are closed). Through it passes the particle's own flux H_i
+    # (transmissive), or, at a free surface, nothing but the face's motion.
+    if CLOSED:
+        face = fields[i, EDGE] > 0.0
+    else:
+        face = CONSISTENT or MATERIAL_EDGE
+    transport = 0.0
+    if face:
         for a in range(d):
             transport += velocity[a] * gradient_sum[a]
+    if face and not MATERIAL_EDGE:
+        equation.flux(q, w, gradient_sum, params, flux)
         for v in range(nvar):
             dextensive[i, v] = -volume * (accumulated[v] - (flux[v] - q[v] * transport))
-        dvolumes[i] = volume * (divergence - transport)
     else:
         for v in range(nvar):
             dextensive[i, v] = -volume * accumulated[v]
-        dvolumes[i] = volume * divergence
+    dvolumes[i] = volume * (divergence - transport)
     if HAS_SOURCE:
         equation.source(q, w, params, source)
         for v in range(nvar):

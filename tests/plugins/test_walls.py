@@ -26,9 +26,10 @@ SCHEMES = {
 }
 
 
-def closed_sod(directory, scheme: str, t_end: float, dx: float, form: str):
+def closed_sod(directory, scheme: str, t_end: float, dx: float, form: str | None,
+               geometry: str = "kernel"):
     raw = {"case": {"name": "sod", "dx": dx}, "domain": {"boundary": "wall"},
-           "scheme": {"name": "vila", "form": form},
+           "scheme": {"name": "vila", "form": form, "geometry": geometry},
            **{key: dict(value) for key, value in SCHEMES[scheme].items()},
            "output": {"directory": str(directory), "progress": False}}
     raw["integrator"]["t_end"] = t_end
@@ -105,19 +106,20 @@ def test_the_reflected_shock_satisfies_rankine_hugoniot_and_leaves_the_gas_at_re
     assert (rho[1], p[1]) == (rho3, p3) and p3 > p[0]
 
 
-@pytest.mark.parametrize("scheme, form", [
-    ("first order + RK3", "consistent"), ("first order + RK3", "conservative"),
-    ("ADER-WENO M = 2", "conservative"),
+@pytest.mark.parametrize("scheme, form, geometry", [
+    ("first order + RK3", "consistent", "kernel"), ("first order + RK3", "conservative", "kernel"),
+    ("ADER-WENO M = 2", "conservative", "kernel"), ("first order + RK3", None, "closed"),
+    ("ADER-WENO M = 2", None, "closed"),
     # The consistent form is not conservative (issue 11): its incident shock runs
     # fast and the reflected one lags, 3.4 dx behind at t = 0.38 (docs/comparisons.md,
     # "Walls"). Strict: it is reported when the geometry is fixed.
-    pytest.param("ADER-WENO M = 2", "consistent", marks=pytest.mark.xfail(
+    pytest.param("ADER-WENO M = 2", "consistent", "kernel", marks=pytest.mark.xfail(
         strict=True, reason="the consistent form's shock speeds (issue 11)"))])
 def test_sods_shock_reflects_from_the_closed_end_where_rankine_hugoniot_puts_it(
-        tmp_path, scheme, form):
+        tmp_path, scheme, form, geometry):
     t, dx = 0.38, 1.0 / 200
     position, (rho3, _, p3), p_mid, contact = reflected_shock(t)
-    simulation = closed_sod(tmp_path, scheme, t_end=t, dx=dx, form=form)
+    simulation = closed_sod(tmp_path, scheme, t_end=t, dx=dx, form=form, geometry=geometry)
     state = simulation.run()
     order = np.argsort(state.positions[:, 0])
     x = state.positions[order, 0]
@@ -179,8 +181,6 @@ def test_mirrored_rows_hold_the_reflected_polynomials():
      r"faces.x_lower = 'wall' on a periodic axis"),
     ({"faces": {"x_upper": "periodic"}}, {}, r"faces.x_upper = 'periodic' on an axis that "
                                              r"is not periodic"),
-    ({"boundary": "wall"}, {"geometry": "closed"}, r"geometry = 'closed' does not work with "
-                                                   r"walls"),
 ])
 def test_faces_that_cannot_be_walls_are_refused_with_one_line(tmp_path, domain, scheme,
                                                               message):

@@ -1,5 +1,5 @@
 """The hydrostatic tank (plugins/cases/tank.py): its reference is the Tait column in
-hydrostatic balance; with its defaults (conservative form, hydrostatic states) the
+hydrostatic balance; with its defaults (free-surface form, hydrostatic states) the
 column keeps its mass to round-off and every particle in the tank; wrong equations
 and upward gravity are refused with one line; its scheme defaults give way to another
 scheme."""
@@ -65,5 +65,5 @@ def test_the_cases_scheme_and_reconstruction_defaults_give_way_to_other_plugins(
     assert config.scheme.name == "standard-sph" and config.reconstruction.name == "mls-weno"
     assert config.reconstruction.parameters.order == 2
     default = load_config({"case": {"name": "hydrostatic-tank"}})
-    assert default.scheme.parameters.form == "conservative"
+    assert default.scheme.parameters.form == "free-surface"
     assert default.reconstruction.name == "hydrostatic"

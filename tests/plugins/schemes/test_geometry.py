@@ -165,6 +165,60 @@ def test_closed_geometry_conserves_with_free_edges_at_rest(tmp_path):
     assert np.all(np.abs(changes) <= 1e-12), changes
 
 
+WALLS = {face: "wall" for face in ("x_lower", "x_upper", "y_lower", "y_upper")}
+
+
+def walled(settings):
+    settings["domain"]["faces"] = WALLS
+    return settings
+
+
+def test_closed_geometry_closes_every_particle_of_a_walled_box(tmp_path):
+    """A wall's images carry their sources' lambda reflected, so the closure holds at
+    the walls too: no particle of a box walled all round is on a free edge."""
+    positions, volumes = lattice(2, 5)
+    quality = {}
+    for geometry in ("closed", "kernel"):
+        simulation = Simulation.from_particles(
+            walled(config(tmp_path, False, 2, geometry=geometry)), positions, volumes,
+            {"rho": 1.3, "p": 0.8, "vx": 0.0, "vy": 0.0})
+        quality[geometry] = simulation.scheme.geometry_quality(simulation.state)
+    closed, kernel = quality["closed"], quality["kernel"]
+    assert not closed["edge"].any()
+    assert (np.linalg.norm(closed["closure"], axis=1) / closed["area"]).max() <= 1e-12
+    assert (np.linalg.norm(kernel["closure"], axis=1) / kernel["area"]).max() > 1e-3
+
+
+def test_closed_geometry_keeps_a_gas_at_rest_between_walls_for_a_thousand_steps(tmp_path):
+    positions, volumes = lattice(2, 11)
+    simulation = Simulation.from_particles(
+        walled(config(tmp_path, False, 2, integrator="euler", steps=1000, t_end=1e3)),
+        positions, volumes, {"rho": 1.3, "p": 0.8, "vx": 0.0, "vy": 0.0})
+    start = simulation.state.copy()
+    simulation.run()
+    state = simulation.state
+    assert state.step == 1000
+    order = np.argsort(state.ids)
+    assert np.max(np.abs(state.conserved[order] - start.conserved)) <= 1e-12 * np.abs(start.conserved).max()
+    # The particles move with round-off velocities: the bound of Lagrangian motion.
+    assert np.max(np.abs(state.positions[order] - start.positions)) <= 1e-10
+
+
+def test_closed_geometry_conserves_mass_and_energy_between_walls(tmp_path):
+    positions, volumes = lattice(2, 7)
+    x, y = positions.T
+    primitives = {"rho": 1.0 + 0.3 * np.sin(2 * np.pi * x), "p": 1.0 + 0.2 * np.cos(2 * np.pi * y),
+                  "vx": 0.4 * np.sin(np.pi * x), "vy": 0.3 * np.sin(np.pi * y)}
+    simulation = Simulation.from_particles(walled(config(tmp_path, False, 2)), positions,
+                                           volumes, primitives)
+    before = extensive_totals(simulation.state)
+    simulation.run()
+    changes = relative_changes(before, extensive_totals(simulation.state))
+    # Mass and energy; the walls push on the gas, so momentum changes.
+    assert np.all(np.abs(changes[[0, 3]]) <= 1e-12), changes
+    assert np.abs(changes[1:3]).max() > 1e-6
+
+
 def shock_position(x, rho, post, right):
     """Where the density falls through the midpoint of the post-shock and the right
     state, by linear interpolation between the particles on either side."""

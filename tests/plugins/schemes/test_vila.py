@@ -2,7 +2,9 @@
 
 conservative: total mass, momentum, energy and volume are constant to round-off in a
 periodic box; consistent: a uniform moving state stays uniform (free-stream
-preservation), with periodic and with free boundaries.
+preservation), with periodic and with free boundaries; free-surface: mass, momentum
+and energy constant to round-off, and a liquid block at zero pressure moving through
+empty space keeps every volume and state.
 """
 
 import numpy as np
@@ -69,3 +71,54 @@ def test_conservative_form_is_not_free_stream_preserving_on_disordered_particles
     start = simulation.state.conserved.copy()
     simulation.run()
     assert np.max(np.abs(simulation.state.conserved - start)) > 1e-6
+
+
+def test_free_surface_form_conserves_mass_momentum_and_energy(tmp_path):
+    rng = np.random.default_rng(7)
+    positions, volumes = perturbed_lattice(16, 2, rng)
+    n = positions.shape[0]
+    primitives = {"rho": rng.uniform(0.5, 2.0, n), "p": rng.uniform(0.5, 2.0, n),
+                  "vx": rng.uniform(-0.5, 0.5, n), "vy": rng.uniform(-0.5, 0.5, n)}
+    simulation = Simulation.from_particles(config(tmp_path, "free-surface", True, 2),
+                                           positions, volumes, primitives)
+    before = extensive_totals(simulation.state)
+    simulation.run()
+    changes = relative_changes(before, extensive_totals(simulation.state))
+    assert np.all(np.abs(changes[:-1]) <= 1e-12), changes
+    # The volume equation's chi_i term is not antisymmetric: a disordered particle set's
+    # total volume moves.
+    assert abs(changes[-1]) > 1e-8
+
+
+@pytest.mark.parametrize("dimension,geometry", [(1, "kernel"), (2, "kernel"), (2, "closed")])
+def test_free_surface_form_moves_a_liquid_block_at_zero_pressure_unchanged(tmp_path,
+                                                                          dimension,
+                                                                          geometry):
+    """The face a free edge leaves (-sum_j A_ij) moves with its particle at zero
+    pressure: a Tait block at rho0 translating through empty space is exact, in the
+    kernel geometry and at the closed geometry's free edge, while the kernel geometry's
+    conservative form, whose volumes see that face as an inflow, compresses its
+    leading edge and stretches its trailing one."""
+    rng = np.random.default_rng(3)
+    positions, volumes = perturbed_lattice(40 if dimension == 1 else 12, dimension, rng)
+    velocity = {"vx": 0.7, "vy": -0.4}
+    primitives = {"rho": 1.0, **{k: velocity[k] for k in ["vx", "vy"][:dimension]}}
+    volume_changes = {}
+    forms = ("free-surface", "conservative") if geometry == "kernel" else ("free-surface",)
+    for form in forms:
+        settings = config(tmp_path / form, form, False, dimension)
+        settings["scheme"]["geometry"] = geometry
+        settings["equation"] = {"name": "tait", "c0": 10.0, "rho0": 1.0}
+        simulation = Simulation.from_particles(settings, positions, volumes, primitives)
+        start = simulation.state.copy()
+        simulation.run()
+        state = simulation.state
+        order = np.argsort(state.ids)
+        volume_changes[form] = np.max(np.abs(state.volumes[order] / start.volumes - 1.0))
+        if form == "free-surface":
+            assert np.max(np.abs(state.conserved[order] - start.conserved)) <= 1e-12
+            shift = np.array([velocity[k] for k in ["vx", "vy"][:dimension]]) * state.time
+            assert np.max(np.abs(state.positions[order] - start.positions - shift)) <= 1e-12
+    assert volume_changes["free-surface"] <= 1e-12
+    if geometry == "kernel":
+        assert volume_changes["conservative"] > 1e-3, volume_changes

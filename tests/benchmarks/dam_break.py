@@ -1,0 +1,107 @@
+"""The dam break against Martin & Moyce's surge front (case `martin-moyce`).
+
+    python tests/benchmarks/dam_break.py                        # dx = a / 10 and a / 20
+    python tests/benchmarks/dam_break.py --dx 0.025 --scheme "MLS-WENO M = 2 + ADER"
+    python tests/benchmarks/dam_break.py --dx 0.05 --form conservative --max-steps 5000
+    python tests/benchmarks/dam_break.py --dx 0.025 --scheme "MLS-WENO M = 2 + ADER" --c0 20
+
+For each scheme and dx, runs the case to T = t sqrt(2 g / a) = 3, records the surge
+front Z = x / a after every step, and prints Z at the measured points of
+``MARTIN_MOYCE`` up to T = 3 (linear in time between steps), its largest relative
+difference from them, the relative change of mass, whether every particle stayed in
+the tank, the steps, the wall time and the cost per particle and step ("-" where a run
+stopped by --max-steps did not reach T).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+
+import numpy as np
+
+SCHEMES = {
+    "first order + RK3": {"reconstruction": {"name": "first-order"},
+                          "integrator": {"name": "rk3"}},
+    "MLS-WENO M = 2 + ADER": {"reconstruction": {"name": "mls-weno", "order": 2},
+                              "integrator": {"name": "ader"}},
+}
+
+
+def run(scheme: str, dx: float, output: str, form: str | None = None,
+        max_steps: int | None = None, c0: float | None = None) -> dict:
+    from sphfv import Simulation
+    from sphfv.core.interfaces import Callback
+    from sphfv.plugins.cases.dam_break import DamBreak
+
+    config = {"case": {"name": "martin-moyce", "dx": dx},
+              "output": {"directory": output, "every": 0, "progress": False}}
+    for section, values in SCHEMES[scheme].items():
+        config.setdefault(section, {}).update(values)
+    if form is not None:
+        config["scheme"] = {"form": form}
+    if max_steps is not None:
+        config["integrator"]["max_steps"] = max_steps
+    if c0 is not None:
+        config["equation"] = {"c0": c0}
+    simulation = Simulation.from_config(config)
+    track = [(0.0, DamBreak.front(simulation.state.positions, simulation.state.volumes))]
+
+    class Front(Callback):
+        name = "front"
+
+        def after_step(self, run, previous, new, dt):
+            track.append((new.time, DamBreak.front(new.positions, new.volumes)))
+
+    simulation.callbacks.append(Front())
+    mass = float(simulation.state.volumes @ simulation.state.conserved[:, 0])
+    start = time.perf_counter()
+    state = simulation.run()
+    wall = time.perf_counter() - start
+    times, fronts = np.array(track).T
+    scale = DamBreak.dimensionless_time(simulation.equation, 1.0)
+    inside = bool(np.all((state.positions >= simulation.domain.lower)
+                         & (state.positions <= simulation.domain.upper)))
+    return {"T": times * scale, "Z": fronts, "particles": state.size,
+            "steps": state.step, "wall": wall, "inside": inside,
+            "mass": float(state.volumes @ state.conserved[:, 0]) / mass - 1.0}
+
+
+def main() -> None:
+    from sphfv.plugins.cases.dam_break import MARTIN_MOYCE, WIDTH
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--dx", nargs="+", type=float, default=[WIDTH / 10, WIDTH / 20])
+    parser.add_argument("--scheme", choices=list(SCHEMES), action="append")
+    parser.add_argument("--form", choices=("free-surface", "conservative", "consistent"),
+                        help="the scheme's form (default: the case's, free-surface)")
+    parser.add_argument("--max-steps", type=int, help="stop a run after this many steps")
+    parser.add_argument("--c0", type=float, help="the speed of sound (default: the case's, "
+                                                 "10 sqrt(g H))")
+    arguments = parser.parse_args()
+    measured = MARTIN_MOYCE[MARTIN_MOYCE[:, 0] <= 3.0]
+    print("| scheme | dx / a | particles | " + " | ".join(f"Z at T = {t:g} ({z:g})"
+                                                      for t, z in measured)
+          + " | largest difference | dM/M | in the tank | steps | wall s | "
+            "us / particle / step |")
+    print("|---|---:|---:|" + "---:|" * len(measured) + "---:|---:|---|---:|---:|---:|")
+    for scheme in arguments.scheme or list(SCHEMES):
+        for dx in arguments.dx:
+            with tempfile.TemporaryDirectory() as output:
+                result = run(scheme, dx, output, arguments.form, arguments.max_steps,
+                             arguments.c0)
+            reached = measured[:, 0] <= result["T"][-1]
+            fronts = np.interp(measured[:, 0], result["T"], result["Z"])
+            worst = float(np.max(np.abs(fronts / measured[:, 1] - 1.0)[reached]))
+            cost = result["wall"] / (result["particles"] * result["steps"]) * 1e6
+            print(f"| {scheme} | {dx / WIDTH:g} | {result['particles']:,} | "
+                  + " | ".join(f"{z:.3f}" if inside else "-"
+                               for z, inside in zip(fronts, reached))
+                  + f" | {worst * 100:.1f} % | {result['mass']:+.1e} | "
+                    f"{'yes' if result['inside'] else 'no'} | {result['steps']:,} | "
+                    f"{result['wall']:.1f} | {cost:.1f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
