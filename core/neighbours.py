@@ -27,13 +27,17 @@ from numba import njit, prange
 from sphfv.core.threads import PARALLEL, chunk_count
 
 DIM = 0
-# A pair within 1e-12 (relative, in r^2) of the support counts as outside, where the
-# kernel and its gradient vanish anyway: a lattice puts pairs exactly there, and the
-# offset to a periodic image, (x_k + shift) - x_i, is not exactly the negative of
-# (x_i - shift) - x_k, so round-off kept such a pair in one particle's list and not in
-# its partner's (768 one-sided pairs on sedov-3d at dx = 0.15), which made the closed
-# geometry's graph Laplacian unsymmetric and its conjugate gradients diverge.
-INSIDE = 1.0 - 1e-12
+# A pair within 1e-8 (relative, in r^2) of the support counts as outside, where the
+# kernel's gradient is below 1e-16 of its largest anyway: a lattice puts pairs exactly
+# there, and the offset to a periodic image, (x_k + shift) - x_i, is not exactly the
+# negative of (x_i - shift) - x_k (nor that to a wall's image, x_i - (2c - x_k), that of
+# x_k - (2c - x_i)), so round-off kept such a pair in one particle's list and not in its
+# partner's, which made the closed geometry's graph Laplacian unsymmetric and its
+# conjugate gradients diverge: 768 one-sided pairs on sedov-3d at dx = 0.15 with no
+# margin, and with a margin of 1e-12 one pair at a wall of woodward-colella (ADER, 800
+# particles) after 1,131 steps, when round-off had moved the lattice's volumes and
+# positions by 5e-12 and the pair back into the band.
+INSIDE = 1.0 - 1e-8
 # Cells are 1/SPAN of the reach, so a particle's candidates lie in the rows of 2 SPAN + 1
 # cells within SPAN rows of its own: with SPAN = 2 a half search in 2D tests about 50
 # candidates per particle instead of 72, the fastest of SPAN = 1, 2, 3

@@ -2,6 +2,7 @@
 
     python tests/benchmarks/dam_break.py                        # dx = a / 10 and a / 20
     python tests/benchmarks/dam_break.py --dx 0.025 --scheme "MLS-WENO M = 2 + ADER"
+    python tests/benchmarks/dam_break.py --dx 0.05 0.025 0.0125 --plot docs/figures/dam_break.png
     python tests/benchmarks/dam_break.py --dx 0.05 --form conservative --max-steps 5000
     python tests/benchmarks/dam_break.py --dx 0.025 --scheme "MLS-WENO M = 2 + ADER" --c0 20
 
@@ -77,6 +78,7 @@ def main() -> None:
     parser.add_argument("--form", choices=("free-surface", "conservative", "consistent"),
                         help="the scheme's form (default: the case's, free-surface)")
     parser.add_argument("--max-steps", type=int, help="stop a run after this many steps")
+    parser.add_argument("--plot", help="PNG of Z against T for every run, with the data")
     parser.add_argument("--c0", type=float, help="the speed of sound (default: the case's, "
                                                  "10 sqrt(g H))")
     arguments = parser.parse_args()
@@ -86,11 +88,13 @@ def main() -> None:
           + " | largest difference | dM/M | in the tank | steps | wall s | "
             "us / particle / step |")
     print("|---|---:|---:|" + "---:|" * len(measured) + "---:|---:|---|---:|---:|---:|")
+    curves = []
     for scheme in arguments.scheme or list(SCHEMES):
         for dx in arguments.dx:
             with tempfile.TemporaryDirectory() as output:
                 result = run(scheme, dx, output, arguments.form, arguments.max_steps,
                              arguments.c0)
+            curves.append((f"{scheme}, dx = a/{WIDTH / dx:.0f}", result["T"], result["Z"]))
             reached = measured[:, 0] <= result["T"][-1]
             fronts = np.interp(measured[:, 0], result["T"], result["Z"])
             worst = float(np.max(np.abs(fronts / measured[:, 1] - 1.0)[reached]))
@@ -101,6 +105,29 @@ def main() -> None:
                   + f" | {worst * 100:.1f} % | {result['mass']:+.1e} | "
                     f"{'yes' if result['inside'] else 'no'} | {result['steps']:,} | "
                     f"{result['wall']:.1f} | {cost:.1f} |", flush=True)
+    if arguments.plot:
+        plot(curves, arguments.plot)
+
+
+def plot(curves, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sphfv.plugins.cases.dam_break import MARTIN_MOYCE
+
+    figure, axis = plt.subplots(figsize=(6.5, 4.5))
+    for label, times, fronts in curves:
+        axis.plot(times, fronts, lw=1, label=label)
+    axis.plot(MARTIN_MOYCE[:, 0], MARTIN_MOYCE[:, 1], "ko", ms=5,
+              label="Martin & Moyce (1952), n^2 = 2")
+    axis.set_xlim(0.0, 3.0)
+    axis.set_xlabel("T = t sqrt(2 g / a)")
+    axis.set_ylabel("Z = x / a")
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
 
 
 if __name__ == "__main__":

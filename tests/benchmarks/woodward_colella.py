@@ -3,9 +3,10 @@
 
     python tests/benchmarks/woodward_colella.py                       # N = 400, 800
     python tests/benchmarks/woodward_colella.py --count 400 --plot woodward_colella.png
+    python tests/benchmarks/woodward_colella.py --form closed
 
-For first order + RK3 and MLS-WENO M = 2 + ADER, in the consistent and the
-conservative form: time steps, wall time, the errors of the density against the case's
+For first order + RK3 and MLS-WENO M = 2 + ADER, in the kernel geometry's consistent
+and conservative forms and with the closed geometry: time steps, wall time, the errors of the density against the case's
 reference (a MUSCL-Hancock solution on 8,000 cells between walls) as the particle
 average of paper eq. 51 (``L1``, as sphfv convergence reports it) and as the integral
 ``sum_i V_i |rho_i - rho_ref(x_i)|`` over the tube (``L1 (volume)``, the usual measure
@@ -25,6 +26,8 @@ import numpy as np
 
 from closed_tube import RUNS
 
+FORMS = ("consistent", "conservative", "closed")
+
 
 def run(name: str, form: str, count: int):
     from sphfv import Simulation
@@ -32,7 +35,8 @@ def run(name: str, form: str, count: int):
 
     with tempfile.TemporaryDirectory() as output:
         raw = {"case": {"name": "woodward-colella", "dx": 1.0 / count},
-               "scheme": {"name": "vila", "form": form},
+               "scheme": ({"name": "vila", "geometry": "closed"} if form == "closed"
+                          else {"name": "vila", "form": form}),
                **{key: dict(value) for key, value in RUNS[name].items()},
                "output": {"directory": output, "progress": False}}
         simulation = Simulation.from_config(raw)
@@ -62,13 +66,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, nargs="+", default=[400, 800])
     parser.add_argument("--plot", help="PNG of the density (the first count)")
+    parser.add_argument("--form", nargs="+", default=list(FORMS), choices=FORMS,
+                        help="the kernel geometry's forms, or closed: the closed geometry")
     arguments = parser.parse_args()
     print(f"{'run':22s} {'form':12s} {'N':>5s} {'steps':>6s} {'wall s':>7s} {'L1':>7s} "
           f"{'L1 vol':>7s} {'max':>6s} {'ref':>6s} {'dM/M':>9s} {'dE/E':>9s}")
     curves = []
     for count in arguments.count:
         for name in RUNS:
-            for form in ("consistent", "conservative"):
+            for form in arguments.form:
                 r = run(name, form, count)
                 if "failed" in r:
                     print(f"{name:22s} {form:12s} {count:5d} {r['failed']}")

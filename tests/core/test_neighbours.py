@@ -27,6 +27,19 @@ def test_half_lists_hold_every_pair_within_reach_exactly_once(dimension, chunked
     assert set(found) == brute_force_pairs(positions, h, n_local, 2.0)
 
 
+def test_a_pair_at_the_support_within_the_drift_of_round_off_is_outside():
+    """A lattice pair exactly at the support, moved by the 5e-12 that round-off adds to
+    positions and volumes over a thousand steps, stays outside on both sides (a wall's
+    image pair kept by one partner only stopped the closed geometry's solve); a pair
+    1e-7 inside is a pair."""
+    search = PairSearch(1)
+    h = np.full(2, 0.25)
+    for inside, paired in ((1e-11, 0), (1e-7, 1)):
+        positions = np.array([[0.0], [0.5 * (1.0 - inside)]])
+        _, counts = search(positions, h, 2, 2.0)
+        assert counts.sum() == paired
+
+
 def test_capacity_grows_when_a_list_overflows():
     positions = np.random.default_rng(0).random((300, 2)) * 0.1
     search = PairSearch(2)
