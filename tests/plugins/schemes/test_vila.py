@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from sphfv import Simulation
+from sphfv.core.config import load_config
+from sphfv.core.errors import ConfigError
 from sphfv.core.testing import extensive_totals, perturbed_lattice, relative_changes
 
 
@@ -122,3 +124,14 @@ def test_free_surface_form_moves_a_liquid_block_at_zero_pressure_unchanged(tmp_p
     assert volume_changes["free-surface"] <= 1e-12
     if geometry == "kernel":
         assert volume_changes["conservative"] > 1e-3, volume_changes
+
+
+def test_the_closed_geometry_takes_only_the_free_surface_form():
+    accepted = load_config({"case": {"name": "sod"},
+                            "scheme": {"geometry": "closed", "form": "free-surface"}})
+    assert accepted.scheme.parameters.form == "free-surface"
+    for form in ("consistent", "conservative"):
+        with pytest.raises(ConfigError, match=f"form = '{form}' applies to geometry = "
+                                              f"'kernel' only") as error:
+            load_config({"case": {"name": "sod"}, "scheme": {"geometry": "closed", "form": form}})
+        assert "\n" not in str(error.value)
