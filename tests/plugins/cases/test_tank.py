@@ -45,6 +45,25 @@ def test_the_column_keeps_every_particle_in_the_tank_and_its_mass(tmp_path, reco
         assert 1e-12 < change < 1e-7
 
 
+def test_the_column_stays_at_rest_within_the_bounds_of_issue_15(tmp_path):
+    """With its defaults (hydrostatic states, free-surface form) at dx = 0.05, after
+    t = 10 sqrt(H/g): speeds below 1e-3 sqrt(gH), pressures within 1 % of rho0 g (H - y)
+    (measured 5.2e-4 and 0.91 %; the conservative form gave 1.1e-3 and 1.2 %, and at
+    dx = 0.1 this form gives 1.0e-3 and 1.8 %: docs/comparisons.md, "Hydrostatic
+    tank")."""
+    simulation = Simulation.from_config({
+        "case": {"name": "hydrostatic-tank", "dx": 0.05},
+        "output": {"directory": str(tmp_path), "every": 0, "progress": False}})
+    state = simulation.run()
+    assert abs(state.time - 10.0) < 1e-12
+    fields = simulation.primitives(state)
+    speed = np.hypot(fields[:, 1], fields[:, 2]).max()
+    # p = c0^2 (rho - rho0) with c0 = 10, rho0 = 1; rho0 g H = 1.
+    pressure = 100.0 * (fields[:, 0] - 1.0)
+    assert speed < 1e-3
+    assert np.abs(pressure - (1.0 - state.positions[:, 1])).max() < 1e-2
+
+
 @pytest.mark.parametrize("override, message", [
     ({"equation": {"name": "euler", "gravity": [0.0, -1.0]}},
      "case hydrostatic-tank needs [equation] name = 'tait'"),
