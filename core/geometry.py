@@ -19,7 +19,10 @@ the graph Laplacian of the pair graph (every pair within the kernel support, a p
 image pair joining i to the image's source). L is symmetric positive semi-definite with
 the constants (per connected set of particles) as its null space, and ``sum_i b_i = 0``
 by antisymmetry, so the system is consistent and conjugate gradients converge on it.
-The solve is warm-started from the previous correction of the same particles.
+With walls a wall's image carries its source's lambda reflected (``lambda_j' = s_j'
+lambda_j``, s the image's signs): per component the signed graph Laplacian, symmetric
+positive semi-definite too (docs/theory.md, "Boundaries"). The solve is warm-started
+from the previous correction of the same particles.
 
 This module is a template for ``DIM`` (``sphfv.core.specialise``).
 """
@@ -40,8 +43,9 @@ def adjacency(neighbours, counts, index, n_local, offsets, columns):
     """The pair graph of the half lists as full rows over the local particles:
     ``offsets (N + 1,)`` and ``columns`` (filled up to ``offsets[N]``, sized by the
     caller as ``2 * counts.sum()``), each entry the ``index (M,)`` of the neighbour:
-    ``source`` on one process, where a ghost neighbour's column is its source
-    particle's; across MPI ranks the neighbour's own row among the extended particles.
+    ``source`` on one process without walls, where a ghost neighbour's column is its
+    source particle's; with walls or across MPI ranks the neighbour's own row among
+    the extended particles (whose values ``extend`` makes).
     Returns the number of entries."""
     degree = np.zeros(n_local, np.int64)
     for i in range(n_local):
@@ -203,8 +207,9 @@ def conjugate_gradients(offsets, columns, b, unknown, x, tolerance, max_iteratio
     Returns ``(iterations, largest residual)``; ``iterations > max_iterations`` means
     not converged.
 
-    On one process the columns index the rows. Across MPI ranks each rank holds its
-    rows: ``extend`` gives a local ``(N, DIM)`` array's values on the columns (the
+    On one process without walls the columns index the rows. With walls each image
+    is a column of its own, which ``extend`` gives its source's value reflected; across
+    MPI ranks each rank holds its rows: ``extend`` gives a local ``(N, DIM)`` array's values on the columns (the
     halo's from their owners), ``total`` and ``maximum`` reduce over the ranks, so that
     every rank takes the same iterations. An iteration is one extension, three
     compiled parallel regions (each a wake-up of numba's threads) and three

@@ -44,11 +44,11 @@ class HydrostaticTank(Case):
 
     def _constants(self, equation) -> tuple[float, float, float]:
         if equation.name != "tait":
-            raise ConfigError("case hydrostatic-tank needs [equation] name = 'tait'")
+            raise ConfigError(f"case {self.name} needs [equation] name = 'tait'")
         gx, gy = equation.gravity[:2]
         if gx != 0.0 or gy >= 0.0:
-            raise ConfigError("case hydrostatic-tank needs [equation] gravity = [0, -g] "
-                              "with g > 0")
+            raise ConfigError(f"case {self.name} needs [equation] gravity = [0, -g] "
+                              f"with g > 0")
         return float(equation.parameters.c0), float(equation.parameters.rho0), -float(gy)
 
     def particles(self, equation):

@@ -20,7 +20,9 @@ the *consistent* form of the kernel geometry (a uniform state stays uniform on a
 particle set) and on the free edge of the closed one (the flux through the boundary
 face ``-sum_j A_ij``); ``chi_i = 0`` in the *conservative* form and off the free edge
 of the closed geometry (pairwise antisymmetric: V q and the total volume are conserved
-to round-off in a periodic box). docs/theory.md, "Pair geometry and particle motion".
+to round-off in a periodic box). The *free-surface* form (kernel geometry, or the
+closed geometry's free edge) has ``chi_i = 0`` in the first equation and 1 in the
+second: the open face is a free surface at zero pressure moving with its particle. docs/theory.md, "Pair geometry and particle motion".
 
 The pair sums, per unit volume of the particle, are ``sum_j |A_ij| G_ij / V_i``,
 ``sum_j |A_ij| w_ij / V_i`` and ``S_i = sum_j A_ij / V_i``; the particle terms multiply
@@ -116,6 +118,9 @@ class Vila(ReconstructingScheme):
 
         @model_validator(mode="after")
         def _form_of_the_geometry(self):
+            if self.form == "free-surface" and self.motion == "eulerian":
+                raise ValueError("form = 'free-surface' needs moving particles (the surface "
+                                 "moves with them): motion = 'eulerian' keeps them in place")
             if self.geometry == "closed" and self.form not in (None, "free-surface"):
                 raise ValueError(f"form = '{self.form}' applies to geometry = 'kernel' only: "
                                  f"the closed geometry is conservative and free-stream "
@@ -365,10 +370,9 @@ class Vila(ReconstructingScheme):
             index, extend = hood.particles.source, None
         else:
             # A wall's image has its source's lambda reflected (the signed graph
-            # Laplacian of docs/theory.md, "Pair geometry"), so its columns are its own.
+            # Laplacian of docs/theory.md, "Boundaries"), so its columns are its own.
             index = np.arange(hood.particles.source.size)
-            extend = (hood.of_locals if mirror is None
-                      else lambda values: hood.of_locals(values) * mirror)
+            extend = lambda values: self._of_locals_mirrored(hood, values)
         correction = self.closure.solve(residual, scale, hood.neighbours, hood.counts, index,
                                         n, state.ids, edge, ranks, extend)
         return correction, edge, shift

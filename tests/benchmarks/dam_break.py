@@ -97,7 +97,8 @@ def main() -> None:
             curves.append((f"{scheme}, dx = a/{WIDTH / dx:.0f}", result["T"], result["Z"]))
             reached = measured[:, 0] <= result["T"][-1]
             fronts = np.interp(measured[:, 0], result["T"], result["Z"])
-            worst = float(np.max(np.abs(fronts / measured[:, 1] - 1.0)[reached]))
+            worst = float(np.max(np.abs(fronts / measured[:, 1] - 1.0)[reached],
+                                 initial=np.nan))
             cost = result["wall"] / (result["particles"] * result["steps"]) * 1e6
             print(f"| {scheme} | {dx / WIDTH:g} | {result['particles']:,} | "
                   + " | ".join(f"{z:.3f}" if inside else "-"

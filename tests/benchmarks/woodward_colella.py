@@ -6,8 +6,8 @@
     python tests/benchmarks/woodward_colella.py --form closed
 
 For first order + RK3 and MLS-WENO M = 2 + ADER, in the kernel geometry's consistent
-and conservative forms and with the closed geometry: time steps, wall time, the errors of the density against the case's
-reference (a MUSCL-Hancock solution on 8,000 cells between walls) as the particle
+and conservative forms and with the closed geometry: time steps, wall time, the errors
+of the density against the case's reference (a MUSCL-Hancock solution on 8,000 cells between walls) as the particle
 average of paper eq. 51 (``L1``, as sphfv convergence reports it) and as the integral
 ``sum_i V_i |rho_i - rho_ref(x_i)|`` over the tube (``L1 (volume)``, the usual measure
 of grid methods, which weighs the crowded dense shells of Lagrangian particles by

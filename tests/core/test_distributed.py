@@ -103,6 +103,9 @@ OTHERS = {
                         "scheme.geometry=closed"],
     # Walls under gravity with the hydrostatic images, a free surface above.
     "tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3"],
+    # 2D: the corners' images of images and the halo's images in the closed solve.
+    "closed-tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3",
+                    "scheme.geometry=closed"],
     # The free-surface form on a column that collapses across the ranks' cuts.
     "dam-break": ["case.name=martin-moyce", "case.dx=0.05", "integrator.t_end=0.3"],
     # Open faces: particles enter and leave on whichever rank holds the face's layer.

@@ -28,10 +28,10 @@ def test_half_lists_hold_every_pair_within_reach_exactly_once(dimension, chunked
 
 
 def test_a_pair_at_the_support_within_the_drift_of_round_off_is_outside():
-    """A lattice pair exactly at the support, moved by the 5e-12 that round-off adds to
-    positions and volumes over a thousand steps, stays outside on both sides (a wall's
-    image pair kept by one partner only stopped the closed geometry's solve); a pair
-    1e-7 inside is a pair."""
+    """The margin: a lattice pair exactly at the support, moved in by the 5e-12 that
+    round-off adds to positions and volumes over a thousand steps, is still outside (a
+    wall's image pair kept by one partner only stopped the closed geometry's solve); a
+    pair 1e-7 inside is a pair."""
     search = PairSearch(1)
     h = np.full(2, 0.25)
     for inside, paired in ((1e-11, 0), (1e-7, 1)):

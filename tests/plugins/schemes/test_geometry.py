@@ -199,7 +199,8 @@ def test_closed_geometry_keeps_a_gas_at_rest_between_walls_for_a_thousand_steps(
     state = simulation.state
     assert state.step == 1000
     order = np.argsort(state.ids)
-    assert np.max(np.abs(state.conserved[order] - start.conserved)) <= 1e-12 * np.abs(start.conserved).max()
+    scale = np.abs(start.conserved).max()
+    assert np.max(np.abs(state.conserved[order] - start.conserved)) <= 1e-12 * scale
     # The particles move with round-off velocities: the bound of Lagrangian motion.
     assert np.max(np.abs(state.positions[order] - start.positions)) <= 1e-10
 

@@ -92,24 +92,20 @@ def test_free_surface_form_conserves_mass_momentum_and_energy(tmp_path):
     assert abs(changes[-1]) > 1e-8
 
 
-@pytest.mark.parametrize("dimension,geometry", [(1, "kernel"), (2, "kernel"), (2, "closed")])
+@pytest.mark.parametrize("dimension", [1, 2])
 def test_free_surface_form_moves_a_liquid_block_at_zero_pressure_unchanged(tmp_path,
-                                                                          dimension,
-                                                                          geometry):
+                                                                          dimension):
     """The face a free edge leaves (-sum_j A_ij) moves with its particle at zero
-    pressure: a Tait block at rho0 translating through empty space is exact, in the
-    kernel geometry and at the closed geometry's free edge, while the kernel geometry's
-    conservative form, whose volumes see that face as an inflow, compresses its
-    leading edge and stretches its trailing one."""
+    pressure: a Tait block at rho0 translating through empty space is exact, while the
+    conservative form, whose volumes see that face as an inflow, compresses its leading
+    edge and stretches its trailing one."""
     rng = np.random.default_rng(3)
     positions, volumes = perturbed_lattice(40 if dimension == 1 else 12, dimension, rng)
     velocity = {"vx": 0.7, "vy": -0.4}
     primitives = {"rho": 1.0, **{k: velocity[k] for k in ["vx", "vy"][:dimension]}}
     volume_changes = {}
-    forms = ("free-surface", "conservative") if geometry == "kernel" else ("free-surface",)
-    for form in forms:
+    for form in ("free-surface", "conservative"):
         settings = config(tmp_path / form, form, False, dimension)
-        settings["scheme"]["geometry"] = geometry
         settings["equation"] = {"name": "tait", "c0": 10.0, "rho0": 1.0}
         simulation = Simulation.from_particles(settings, positions, volumes, primitives)
         start = simulation.state.copy()
@@ -122,8 +118,27 @@ def test_free_surface_form_moves_a_liquid_block_at_zero_pressure_unchanged(tmp_p
             shift = np.array([velocity[k] for k in ["vx", "vy"][:dimension]]) * state.time
             assert np.max(np.abs(state.positions[order] - start.positions - shift)) <= 1e-12
     assert volume_changes["free-surface"] <= 1e-12
-    if geometry == "kernel":
-        assert volume_changes["conservative"] > 1e-3, volume_changes
+    assert volume_changes["conservative"] > 1e-3, volume_changes
+
+
+def test_closed_geometry_with_a_free_surface_edge_lets_a_gas_expand_conserving_it(tmp_path):
+    """A gas square at rest in empty space: the closed geometry's free edge as a free
+    surface (zero pressure outside) lets it expand, with mass, momentum and energy to
+    round-off; as a transmissive face (the particle's own pressure outside) it holds
+    the square at rest."""
+    positions, volumes = perturbed_lattice(12, 2, np.random.default_rng(5))
+    primitives = {"rho": 1.0, "p": 1.0, "vx": 0.0, "vy": 0.0}
+    speeds = {}
+    for form in ("free-surface", None):
+        settings = config(tmp_path / str(form), form, False, 2)
+        settings["scheme"]["geometry"] = "closed"
+        simulation = Simulation.from_particles(settings, positions, volumes, primitives)
+        before = extensive_totals(simulation.state)
+        simulation.run()
+        changes = relative_changes(before, extensive_totals(simulation.state))[:-1]
+        assert np.all(np.abs(changes) <= 1e-12), (form, changes)
+        speeds[form] = np.abs(simulation.primitives()[:, 1:3]).max()
+    assert speeds["free-surface"] > 1e-2 and speeds[None] <= 1e-12, speeds
 
 
 def test_the_closed_geometry_takes_only_the_free_surface_form():
@@ -135,3 +150,10 @@ def test_the_closed_geometry_takes_only_the_free_surface_form():
                                               f"'kernel' only") as error:
             load_config({"case": {"name": "sod"}, "scheme": {"geometry": "closed", "form": form}})
         assert "\n" not in str(error.value)
+
+
+def test_the_free_surface_form_with_fixed_particles_is_refused():
+    with pytest.raises(ConfigError, match="form = 'free-surface' needs moving particles") as error:
+        load_config({"case": {"name": "sod"},
+                     "scheme": {"form": "free-surface", "motion": "eulerian"}})
+    assert "\n" not in str(error.value)
