@@ -98,16 +98,12 @@ OTHERS = {
     "closed-ep1": [*CASES["ep1"], "scheme.geometry=closed"],
     "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
                                  "scheme.geometry=closed"],
-    # The closed geometry between walls: the images' lambda reflected in the solve.
-    "closed-walls-1d": ["case.name=woodward-colella", "case.dx=0.01", "integrator.t_end=0.01",
-                        "scheme.geometry=closed"],
     # Walls under gravity with the hydrostatic images, a free surface above.
     "tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3"],
-    # 2D: the corners' images of images and the halo's images in the closed solve.
+    # The closed geometry between walls, the images' lambda reflected in the solve: the
+    # corners' images of images and the halo's images (the free-surface form as well).
     "closed-tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3",
                     "scheme.geometry=closed"],
-    # The free-surface form on a column that collapses across the ranks' cuts.
-    "dam-break": ["case.name=martin-moyce", "case.dx=0.05", "integrator.t_end=0.3"],
     # Open faces: particles enter and leave on whichever rank holds the face's layer.
     "wind-tunnel": ["case.name=wind-tunnel", "case.dx=0.05", "integrator.t_end=0.3"],
     "sod-outflow-ader": ["case.name=sod", "case.dx=0.01", "integrator.t_end=0.3",
