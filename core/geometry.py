@@ -88,7 +88,8 @@ def widen(neighbours, counts, n_local, marked, out):
 @njit(cache=True, parallel=PARALLEL)
 def laplacian(offsets, columns, x, out):
     """``out = L x`` on the N rows of the graph, for ``x (M, DIM)``, M >= N (the rows'
-    own values first, then those of the columns beyond them: a distributed run's halo):
+    own values first, then those of the columns beyond them: a wall's images, a
+    distributed run's halo):
     ``(L x)_i = sum_j (x_i - x_j)`` over i's row."""
     for i in prange(offsets.shape[0] - 1):
         for a in range(DIM):
@@ -207,10 +208,10 @@ def conjugate_gradients(offsets, columns, b, unknown, x, tolerance, max_iteratio
     Returns ``(iterations, largest residual)``; ``iterations > max_iterations`` means
     not converged.
 
-    On one process without walls the columns index the rows. With walls each image
-    is a column of its own, which ``extend`` gives its source's value reflected; across
-    MPI ranks each rank holds its rows: ``extend`` gives a local ``(N, DIM)`` array's values on the columns (the
-    halo's from their owners), ``total`` and ``maximum`` reduce over the ranks, so that
+    On one process without walls the columns index the rows. Otherwise ``extend``
+    gives a local ``(N, DIM)`` array's values on the columns: a wall's image its
+    source's reflected, and across MPI ranks the halo's from their owners, where each
+    rank holds its rows and ``total`` and ``maximum`` reduce over the ranks, so that
     every rank takes the same iterations. An iteration is one extension, three
     compiled parallel regions (each a wake-up of numba's threads) and three
     reductions."""
@@ -263,13 +264,13 @@ class Closure:
         ``sum_j A_ij`` on the half pair lists, with ``scale`` the largest
         ``sum_j |A_ij|``; the particles marked ``edge (N,)`` keep ``lambda = 0`` and
         are not closed (their residual is their boundary face). ``index (M,)`` maps a
-        neighbour to its column: on one process the ``source`` of the locals and
-        ghosts (a ghost's column is its source particle's). Across MPI ``ranks``, the
-        columns are the rows of the extended particles (``index = arange(M)``) and
-        ``extend`` (``of_locals``) gives them the locals' values, the halo's from their
-        owners; with walls too, ``extend`` gives a wall's image its source's values
-        reflected. Raises ClosureError, on every rank alike, if conjugate gradients do not
-        reach ``tolerance * scale`` within ``max_iterations``."""
+        neighbour to its column: on one process without walls the ``source`` of the
+        locals and ghosts (a ghost's column is its source particle's). With walls or
+        across MPI ``ranks`` the columns are the rows of the extended particles
+        (``index = arange(M)``) and ``extend`` gives them the locals' values: a wall's
+        image its source's reflected, the halo's from their owners. Raises
+        ClosureError, on every rank alike, if conjugate gradients do not reach
+        ``tolerance * scale`` within ``max_iterations``."""
         offsets = np.empty(n_local + 1, np.int64)
         columns = np.empty(2 * int(counts[:n_local].sum()), np.int64)
         used = self.compiled.adjacency(neighbours, counts, index, n_local, offsets, columns)

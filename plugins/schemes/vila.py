@@ -22,7 +22,8 @@ face ``-sum_j A_ij``); ``chi_i = 0`` in the *conservative* form and off the free
 of the closed geometry (pairwise antisymmetric: V q and the total volume are conserved
 to round-off in a periodic box). The *free-surface* form (kernel geometry, or the
 closed geometry's free edge) has ``chi_i = 0`` in the first equation and 1 in the
-second: the open face is a free surface at zero pressure moving with its particle. docs/theory.md, "Pair geometry and particle motion".
+second: the open face is a free surface at zero pressure moving with its particle.
+docs/theory.md, "Pair geometry and particle motion", "Free surfaces".
 
 The pair sums, per unit volume of the particle, are ``sum_j |A_ij| G_ij / V_i``,
 ``sum_j |A_ij| w_ij / V_i`` and ``S_i = sum_j A_ij / V_i``; the particle terms multiply
