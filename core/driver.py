@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from . import pairs
 from .columns import Columns
@@ -51,6 +52,28 @@ class Neighbourhood:
         """Values (N, ...) of the local particles extended to all M (a ghost takes its
         source's)."""
         return self.particles.of_locals(values)
+
+    def with_neighbours(self, flags: np.ndarray) -> np.ndarray:
+        """The local particles ``(N,)`` (bool) that are flagged in ``flags (N,)`` or pair
+        with one that is: a ghost counts as its source, and across MPI ranks a halo
+        particle's flag comes from the rank that holds it (which marks its own side of
+        the pair from its own list)."""
+        extended = self.of_locals(flags.astype(float)) > 0.0
+        out = flags.copy()
+        _spread(self.neighbours, self.counts, extended, self.particles.source, out)
+        return out
+
+
+@njit(cache=True)
+def _spread(neighbours, counts, flags, source, out):
+    n = out.shape[0]
+    for i in range(n):
+        for k in range(counts[i]):
+            j = neighbours[i, k]
+            if flags[j]:
+                out[i] = True
+            if flags[i] and source[j] < n:
+                out[source[j]] = True
 
 
 def neighbourhood(state, boundary: Boundary, search: PairSearch, smoothing_length: np.ndarray,

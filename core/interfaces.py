@@ -343,6 +343,11 @@ class ReconstructingScheme(Scheme):
         """The reconstruction at ``state`` alone, without pair fluxes."""
 
     @abstractmethod
+    def with_neighbours(self, state: "ParticleState", flags: np.ndarray) -> np.ndarray:
+        """The particles ``(N,)`` (bool) flagged in ``flags (N,)`` and those that
+        exchange a flux with one of them at ``state``."""
+
+    @abstractmethod
     def particle_velocity(self, state: "ParticleState", fluid_velocity: np.ndarray) -> np.ndarray:
         """The velocities w_i (N, d) the particles move with, given the fluid's v_i."""
 

@@ -65,6 +65,22 @@ def first_inadmissible(positions, volumes, conserved, params, positive, primitiv
     return -1, 0
 
 
+@njit(cache=True, parallel=PARALLEL, error_model="numpy")
+def admissible(volumes, conserved, params, positive, primitive, out):
+    """``out (N,)``: whether each particle's volume is positive and finite, its conserved
+    variables finite and its primitives ``positive`` positive and finite (what
+    ``first_inadmissible`` asks, for every particle). Fills ``primitive``."""
+    for i in prange(conserved.shape[0]):
+        good = volumes[i] > 0.0 and math.isfinite(volumes[i])
+        for v in range(conserved.shape[1]):
+            good = good and math.isfinite(conserved[i, v])
+        equation.cons2prim(conserved[i], params, primitive[i])
+        for k in range(positive.shape[0]):
+            value = primitive[i, positive[k]]
+            good = good and value > 0.0 and math.isfinite(value)
+        out[i] = good
+
+
 class ParticleKernels:
     """The per-particle loops of one equation, compiled once."""
 
@@ -97,6 +113,15 @@ class ParticleKernels:
         velocity = np.zeros((conserved.shape[0], 3))
         self.compiled.velocities(conserved, self.params, primitive, velocity)
         return velocity[:, :dimension]
+
+    def admissible(self, volumes: np.ndarray, conserved: np.ndarray) -> np.ndarray:
+        """Whether each particle ``(N,)`` is admissible (bool): positive finite volume,
+        finite conserved variables, positive finite density and pressure (the
+        equation's positive primitives)."""
+        out = np.empty(conserved.shape[0], np.bool_)
+        self.compiled.admissible(volumes, conserved, self.params, self.positive,
+                                 np.empty((conserved.shape[0], self.equation.nprim)), out)
+        return out
 
     def first_inadmissible(self, volumes: np.ndarray, conserved: np.ndarray,
                            positions: np.ndarray | None = None) -> tuple[int, str, float]:

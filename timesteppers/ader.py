@@ -128,7 +128,8 @@ class SpaceTimePredictor(MidpointStates):
 class PredictorStatistics:
     """Counts over a run: steps, particle predictors solved, Picard iterations, and the
     predictors that fell back to the unevolved reconstruction (not converged, or a
-    density or pressure not positive at a space-time node)."""
+    density or pressure not positive at a space-time node), and the particles the
+    a-posteriori order reduction recomputed at first order (counted once per step)."""
 
     steps: int = 0
     particles: int = 0
@@ -136,10 +137,14 @@ class PredictorStatistics:
     most_iterations: int = 0
     not_converged: int = 0
     inadmissible: int = 0
+    reduced: int = 0
+    reduced_steps: int = 0
     timings: dict[str, float] = field(default_factory=dict)
 
-    def record(self, iterations, status, timings) -> None:
+    def record(self, iterations, status, timings, reduced: int = 0) -> None:
         self.steps += 1
+        self.reduced += reduced
+        self.reduced_steps += int(reduced > 0)
         self.particles += int(iterations.size)
         self.iterations += int(iterations.sum())
         self.most_iterations = max(self.most_iterations, int(iterations.max(initial=0)))
@@ -152,7 +157,9 @@ class PredictorStatistics:
         mean = self.iterations / max(self.particles, 1)
         return (f"predictor: {mean:.2f} Picard iterations per particle (at most "
                 f"{self.most_iterations}); {self.not_converged} not converged, "
-                f"{self.inadmissible} inadmissible of {self.particles} over {self.steps} steps")
+                f"{self.inadmissible} inadmissible of {self.particles} over {self.steps} "
+                f"steps; {self.reduced} recomputed at first order in {self.reduced_steps} "
+                f"steps")
 
 
 class ADER(TimeIntegrator):
@@ -173,6 +180,11 @@ class ADER(TimeIntegrator):
         flux_average: Literal["state", "gauss"] = Field(
             "state", description="state: flux of the time-averaged predictor (eq. 39); "
                                  "gauss: flux averaged over the Gauss points in time")
+        order_reduction: int = Field(3, ge=0, le=10, description="rounds per step of "
+                                     "the a-posteriori order reduction: particles whose new "
+                                     "state is inadmissible, with the particles they pair "
+                                     "with, are recomputed at first order; 0: none (an "
+                                     "inadmissible state stops the run)")
         # 0.1 to 10: a much smaller element extrapolates its polynomials to every midpoint,
         # a much larger one resolves nothing near the particle.
         element_size: float = Field(1.0, ge=0.1, le=10.0, description="element half-width "
@@ -190,7 +202,9 @@ class ADER(TimeIntegrator):
         return {"predictor_particles": stats.particles, "predictor_iterations": stats.iterations,
                 "predictor_most_iterations": stats.most_iterations,
                 "predictor_not_converged": stats.not_converged,
-                "predictor_inadmissible": stats.inadmissible}
+                "predictor_inadmissible": stats.inadmissible,
+                "order_reduced_particles": stats.reduced,
+                "order_reduced_steps": stats.reduced_steps}
 
     def summary(self):
         return self.statistics.summary()
@@ -261,6 +275,27 @@ class ADER(TimeIntegrator):
                       self.parameters.tolerance, self.parameters.max_iterations,
                       rows, centre, divergence, iterations, status)
         predicted = clock()
+        new, rate, half = self._advance(state, scheme, dt, velocity, centre, divergence, rows)
+        search, fluxes = rate.timings["search"], rate.timings["fluxes"]
+        reduced = np.zeros(n, np.bool_)
+        for _ in range(self.parameters.order_reduction):
+            inadmissible = ~particles.admissible(new.volumes, new.conserved)
+            if not scheme.boundary.global_maximum(float(inadmissible.any())):
+                break
+            reduced = scheme.with_neighbours(half, reduced | inadmissible)
+            self._first_order(state, predictor, equation, reduced, rows, centre, divergence)
+            new, rate, half = self._advance(state, scheme, dt, velocity, centre, divergence,
+                                            rows)
+            search, fluxes = search + rate.timings["search"], fluxes + rate.timings["fluxes"]
+        new.time, new.step = state.time + dt, state.step + 1
+        self.statistics.record(iterations, status, {
+            "reconstruction": reconstructed - start, "predictor": predicted - reconstructed,
+            "search": search, "fluxes": fluxes}, int(reduced.sum()))
+        return new, dt
+
+    def _advance(self, state, scheme, dt, velocity, centre, divergence, rows):
+        """The update (step 4) from the predictor's ``rows``, ``centre`` and
+        ``divergence``: the new state, its right-hand side, and the state at t^{n+1/2}."""
         # Volumes at t^{n+1/2} from the fluid's divergence: exact for Lagrangian motion,
         # unchanged for fixed particles, and without the divergence of the shifting
         # velocity for shifted motion (a second-order term of the geometry only).
@@ -269,14 +304,24 @@ class ADER(TimeIntegrator):
                              state.volumes * np.exp(0.5 * dt * moving * divergence), centre,
                              state.ids, state.time + 0.5 * dt, state.step)
         scheme.update_volumes(half, keep_extensive=False)
-        rate = scheme.rhs(half, Midpoints(predictor, rows))
+        rate = scheme.rhs(half, Midpoints(self._bound[1], rows))
         new = combine(0.0, state, 1.0, state, dt, rate)
         scheme.update_volumes(new)
-        new.time, new.step = state.time + dt, state.step + 1
-        self.statistics.record(iterations, status, {
-            "reconstruction": reconstructed - start, "predictor": predicted - reconstructed,
-            "search": rate.timings["search"], "fluxes": rate.timings["fluxes"]})
-        return new, dt
+        return new, rate, half
+
+    @staticmethod
+    def _first_order(state, predictor, equation, reduced, rows, centre, divergence):
+        """Make the ``reduced`` particles first order in space and time (in place): every
+        midpoint state of theirs is rejected for their state at t^n (a lower bound of
+        +inf), their centre state is that state and their volume does not change
+        within the step, so that each pair between two of them is the first-order
+        scheme's forward Euler step."""
+        layout = predictor.layout(equation)
+        lower = layout.start("bounds") + 2 * np.arange(len(equation.positive_primitives))
+        for offset in range(0, rows.shape[1], layout.size):
+            rows[np.ix_(reduced, offset + lower)] = np.inf
+        centre[reduced] = state.conserved[reduced]
+        divergence[reduced] = 0.0
 
 
 @hookimpl

@@ -214,6 +214,9 @@ class Vila(ReconstructingScheme):
         return neighbourhood(state, self.boundary, self.search,
                              self.smoothing_length(state.volumes), self.kernel.support, margin)
 
+    def with_neighbours(self, state, flags):
+        return self._neighbourhood(state).with_neighbours(flags)
+
     def divergence(self, state, columns: tuple[int, ...]) -> np.ndarray:
         """The particle estimate ``div u_i = sum_j V_j (u_j - u_i) . grad_i W_ij`` (N,) of
         the vector field u whose components are the conserved columns ``columns`` (d of

@@ -212,6 +212,34 @@ def test_ader_reports_its_predictor_in_snapshots_and_at_the_end_of_a_run(tmp_pat
     assert "Picard iterations per particle" in capsys.readouterr().err
 
 
+def blast_between_walls(tmp_path, order_reduction):
+    """Woodward & Colella's blasts at 100 particles, closed geometry, MLS-WENO M = 2 +
+    ADER to t = 0.025: without the order reduction a pressure goes negative at t =
+    0.0226 (measured), where the blasts' shocks meet the walls' reflections."""
+    return Simulation.from_config({
+        "case": {"name": "woodward-colella", "dx": 0.01},
+        "scheme": {"name": "vila", "geometry": "closed"},
+        "reconstruction": {"name": "mls-weno", "order": 2},
+        "integrator": {"name": "ader", "cfl": 0.4, "t_end": 0.025,
+                       "order_reduction": order_reduction},
+        "output": {"directory": str(tmp_path / str(order_reduction)), "progress": False}})
+
+
+def test_ader_order_reduction_carries_a_blast_past_a_negative_pressure_conserving(tmp_path):
+    from sphfv.core.errors import UnphysicalStateError
+
+    with pytest.raises(UnphysicalStateError, match="unphysical state .*: p = "):
+        blast_between_walls(tmp_path, 0).run()
+    simulation = blast_between_walls(tmp_path, 3)
+    before = extensive_totals(simulation.state)
+    state = simulation.run()
+    assert state.time == pytest.approx(0.025)
+    assert simulation.integrator.statistics.reduced > 0
+    # The walls exert a force: mass and energy are what the scheme conserves.
+    mass, _, energy, _ = relative_changes(before, extensive_totals(state))
+    assert abs(mass) < 1e-12 and abs(energy) < 1e-12, (mass, energy)
+
+
 def test_ader_vortex_errors_are_within_20_percent_of_rk3_at_the_same_particles(tmp_path):
     """The paper's finding (Tables 3-4) on the weakly compressible vortex, M = 2, at
     dx = 0.048 to t = 1. Measured at t = 2 (docs/comparisons.md): L1(rho) 7.19e-5 (ADER)
