@@ -16,6 +16,7 @@ steps (in the conservative form, what the box's particles gave them). docs/theor
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -123,30 +124,50 @@ class Open(Wall):
         positions, volumes, conserved = [state.positions], [state.volumes], [state.conserved]
         sources, ids = [], [state.ids]
         self.next_id = int(self.global_maximum(state.ids.max(initial=-1))) + 1
+        inside = np.empty((state.size, len(self.open)))
         for f, (name, kind, axis, plane, inward) in enumerate(self.open):
-            inside = (state.positions[:, axis] - plane) * inward
-            self.width[f] = self._buffer_width(state, inside, reach, evaluations)
-            band = np.flatnonzero(inside < self.width[f])
-            copied = np.sort(np.concatenate(self.everywhere(state.ids[band])))
-            if copied.size == 0:
+            inside[:, f] = (state.positions[:, axis] - plane) * inward
+            self.width[f] = self._buffer_width(state, inside[:, f], reach, evaluations)
+            # The layer is the box's band copied beyond the face: a band deeper than the
+            # box would leave a gap.
+            if self.width[f] > self.length[axis]:
+                raise ConfigError(f"the buffer beyond the {kind} face {name} is "
+                                  f"{self.width[f]:g} deep, more than the box's length "
+                                  f"{self.length[axis]:g} across it: use a smaller dx "
+                                  f"(the depth is {evaluations + 1} interaction radii)")
+            if not self.global_maximum(float(np.any(inside[:, f] < self.width[f]))):
                 raise ConfigError(f"no particle lies within {self.width[f]:g} of the "
                                   f"{kind} face {name}")
+        # The layers: the box's band at each open face copied a buffer's depth beyond
+        # it, and at a corner of open faces the band at all of them copied beyond all
+        # (so that a stream oblique to a face finds its corner filled).
+        for faces in itertools.chain.from_iterable(
+                itertools.combinations(range(len(self.open)), k)
+                for k in range(1, state.dimension + 1)):
+            if len({self.open[f][2] for f in faces}) < len(faces):
+                continue
+            band = np.flatnonzero(np.all(inside[:, faces] < self.width[list(faces)], axis=1))
             copies = state.positions[band].copy()
-            copies[:, axis] -= inward * self.width[f]
-            states = (self._inflow(state.time, copies) if kind == "inflow"
-                      else state.conserved[band])
+            for f in faces:
+                _, _, axis, _, inward = self.open[f]
+                copies[:, axis] -= inward * self.width[f]
             positions.append(copies)
             sources.append(band)
             volumes.append(state.volumes[band])
-            conserved.append(states)
+            conserved.append(state.conserved[band])
             # Numbered in the order of the ids they copy, whichever rank holds them.
+            copied = np.sort(np.concatenate(self.everywhere(state.ids[band])))
             ids.append(self.next_id + np.searchsorted(copied, state.ids[band]))
             self.next_id += copied.size
         self._copies = np.concatenate(sources)
         new = ParticleState(np.concatenate(positions), np.concatenate(volumes),
                             np.concatenate(conserved), np.concatenate(ids), state.time,
                             state.step)
-        self._extrapolate(new, self._regions(new.positions)[0])
+        regions = self._regions(new.positions)[0]
+        inflow = np.array([kind == "inflow" for _, kind, *_ in self.open] + [False])
+        fed = np.flatnonzero(inflow[regions])
+        new.conserved[fed] = self._inflow(state.time, new.positions[fed])
+        self._extrapolate(new, regions)
         self._check_inflow_direction(new)
         return new
 
@@ -181,10 +202,12 @@ class Open(Wall):
                 continue
             speed = -self.global_maximum(-np.min(velocity[face == f, axis] * inward,
                                                  initial=np.inf))
-            if speed <= 0.0:
+            # At rest is allowed: a state held at a face (the unshocked gas ahead of the
+            # double Mach reflection's incident shock on the top face).
+            if speed < 0.0:
                 raise ConfigError(f"[domain] faces.{name} = 'inflow': the imposed "
                                   f"velocity's component into the box is "
-                                  f"{speed:g}; it must be positive")
+                                  f"{speed:g}; it must not be negative")
 
     def extend(self, positions, volumes, conserved, margin):
         if self.open and margin > self.width.min():
@@ -205,21 +228,34 @@ class Open(Wall):
         inflow = np.array([kind == "inflow" for _, kind, *_ in self.open] + [False])
         # The layers move with the velocity of their states at the start of the step,
         # untouched by the truncated support at their far edge.
-        velocity = self.kernels.velocities(previous.conserved[buffer], new.dimension)
-        new.positions[buffer] = previous.positions[buffer] + dt * velocity
+        velocity = self.kernels.velocities(previous.conserved, new.dimension)
+        new.positions[buffer] = previous.positions[buffer] + dt * velocity[buffer]
         new.volumes[buffer] = previous.volumes[buffer]
         fed = buffer[inflow[before[buffer]]]
         new.conserved[fed] = previous.conserved[fed]
+        # A buffer particle that meets a wall (an oblique stream beside a wall's face)
+        # leaves: reflected, it would crowd the layer at the wall.
+        walled = np.zeros(new.size, np.bool_)
+        for axis, plane, inward in self.walls:
+            walled[buffer] |= (new.positions[buffer, axis] - plane) * inward < 0.0
         self.wrap(new.positions)
         after, depth = self._regions(new.positions)
         imposed = np.flatnonzero(inflow[after] | ((after < 0) & inflow[before]))
-        new.conserved[imposed] = self._inflow(new.time, new.positions[imposed])
+        states = self._inflow(new.time, new.positions[imposed])
+        # An inflow buffer's particle keeps its mass (its volume times the first
+        # conserved variable, the density) when the state imposed on it changes: the
+        # gas at rest ahead of a shock moving along the face takes the shocked state
+        # as the shock passes it, and its volume shrinks as the gas's would.
+        carried = inflow[before[imposed]]
+        new.volumes[imposed[carried]] *= (new.conserved[imposed[carried], 0]
+                                          / states[carried, 0])
+        new.conserved[imposed] = states
 
         extensive = new.volumes[:, None] * new.conserved
         leaving = np.flatnonzero((before < 0) & (after >= 0))
         np.add.at(left[:, :-1], after[leaving], extensive[leaving])
         np.add.at(left[:, -1], after[leaving], 1.0)
-        entering = np.flatnonzero((before >= 0) & (after < 0))
+        entering = np.flatnonzero((before >= 0) & (after < 0) & ~walled)
         np.subtract.at(left[:, :-1], before[entering], extensive[entering])
         np.subtract.at(left[:, -1], before[entering], 1.0)
         left = self.global_total(left)
@@ -227,12 +263,20 @@ class Open(Wall):
         self.particles_left += np.rint(left[:, -1]).astype(np.int64)
         self._extrapolate(new, after)
 
-        fed = entering[inflow[before[entering]]]
-        spawned = new.positions[fed].copy()
-        for f, (_, _, axis, _, inward) in enumerate(self.open):
-            mine = before[fed] == f
-            spawned[mine, axis] -= inward * self.width[f]
-        kept = np.flatnonzero((after < 0) | (depth <= self.width[np.maximum(after, 0)]))
+        # A particle that enters through an inflow face, or leaves an inflow buffer
+        # through a wall, is followed by a new one where its stream (the imposed
+        # velocity) enters the buffers upstream (_upstream).
+        entered = entering[inflow[before[entering]]]
+        walled_fed = np.flatnonzero(walled & inflow[before])
+        fed = np.concatenate([entered, walled_fed])
+        spawned = self._upstream(new.positions[fed], velocity[fed],
+                                 np.concatenate([before[entered],
+                                                 np.full(walled_fed.size, -1)]))
+        # (None for a stream along a wall that no inflow face feeds.)
+        upstream = np.isfinite(spawned[:, 0])
+        fed, spawned = fed[upstream], spawned[upstream]
+        kept = np.flatnonzero(((after < 0) | (depth <= self.width[np.maximum(after, 0)]))
+                              & ~walled)
         # A new particle is numbered in the order of the ids of the particles it
         # follows into the box, whichever rank holds them.
         followed = np.sort(np.concatenate(self.everywhere(new.ids[fed])))
@@ -243,6 +287,31 @@ class Open(Wall):
                              np.concatenate([new.conserved[kept],
                                              self._inflow(new.time, spawned)]),
                              np.concatenate([new.ids[kept], ids]), new.time, new.step)
+
+    def _upstream(self, positions, velocity, crossing):
+        """Where the streams through ``positions (M, d)`` with ``velocity (M, d)`` enter
+        the inflow buffers upstream: the nearest point along ``-velocity`` a buffer's
+        depth beyond an inflow face. ``crossing (M,)``: the face each has just come in
+        through (its depth counted from the face itself, so that a stream normal to the
+        face continues the lattice that crossed it), or -1. Along the normal for a
+        stream normal to its face; for an oblique one along the stream, which keeps
+        the layers filled where the stream drifts along the face and at the corner of
+        two inflow faces. NaN where no inflow face lies upstream."""
+        upstream = np.full(positions.shape[0], np.inf)
+        for f, (_, kind, axis, plane, inward) in enumerate(self.open):
+            if kind != "inflow":
+                continue
+            speed = inward * velocity[:, axis]
+            through = crossing == f
+            depth = np.where(through, 0.0, (plane - positions[:, axis]) * inward)
+            # Just inside the depth, where round-off could put it just beyond.
+            limit = np.where(through, self.width[f], self.width[f] * (1.0 - 1e-9))
+            reach = np.full(positions.shape[0], np.inf)
+            np.divide(limit - depth, speed, out=reach, where=speed > 0.0)
+            upstream = np.minimum(upstream, reach)
+        out = positions - upstream[:, None] * velocity
+        out[np.isinf(upstream)] = np.nan
+        return out
 
     def _extrapolate(self, state, regions):
         """Zero gradient at the outflow faces (in place): each particle beyond one takes

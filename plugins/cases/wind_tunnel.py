@@ -1,9 +1,12 @@
 """A uniform stream through a box: in through the inflow face x = 0, out through the
-outflow face x = 1, periodic in y. The exact solution is the stream itself, at every
+outflow face x = 1, periodic in y (by default; at an angle to x, other faces can let
+it in and out). The exact solution is the stream itself, at every
 time, while particles enter and leave: a test of the open faces (plugins/open_boundaries.py).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from pydantic import Field
@@ -16,13 +19,16 @@ HEIGHT = 0.5
 
 
 class WindTunnel(Case):
-    """A stream of ideal gas (rho = 1, sound speed 1, Mach 2) in at x = 0, out at x = 1."""
+    """A stream of ideal gas (rho = 1, sound speed 1, Mach 2) in at x = 0, out at x = 1,
+    at ``angle`` to the x axis."""
 
     name = "wind-tunnel"
     dimension = 2
 
     class Parameters(PluginParameters):
         mach: float = Field(2.0, gt=0.0, le=100.0, description="the stream's Mach number")
+        angle: float = Field(0.0, gt=-90.0, lt=90.0, description="the stream's angle to "
+                                                                 "the x axis, degrees")
 
     def extent(self):
         return (1.0, HEIGHT)
@@ -39,7 +45,9 @@ class WindTunnel(Case):
         if equation.name != "euler":
             raise ConfigError("case wind-tunnel needs [equation] name = 'euler'")
         gamma = equation.parameters.gamma
-        return {"rho": 1.0, "vx": self.parameters.mach, "vy": 0.0, "p": 1.0 / gamma}
+        angle = math.radians(self.parameters.angle)
+        return {"rho": 1.0, "vx": self.parameters.mach * math.cos(angle),
+                "vy": self.parameters.mach * math.sin(angle), "p": 1.0 / gamma}
 
     def particles(self, equation):
         nx, ny = int(round(1.0 / self.dx)), int(round(HEIGHT / self.dx))

@@ -13,6 +13,7 @@ from scipy.spatial import cKDTree
 from sphfv import Simulation
 from sphfv.core.app.cli import main
 from sphfv.core.errors import ConfigError
+from sphfv.core.interfaces import Callback
 
 ADER_M2 = {"reconstruction": {"name": "mls-weno", "order": 2}, "integrator": {"name": "ader"}}
 
@@ -145,12 +146,53 @@ def test_a_restart_continues_an_open_run_bitwise_and_the_counts_of_its_snapshots
         assert np.array_equal(resumed.boundary.attributes()[key], value), key
 
 
+def test_an_oblique_stream_through_two_inflow_faces_and_their_corner_stays_uniform(tmp_path):
+    """A stream at -30 degrees comes in through x = 0 and y = 0.5 and leaves through
+    x = 1 and y = 0: the layers beyond the inflow faces drift along them and meet at
+    their corner, and are kept filled upstream along the stream (a layer fed along the
+    normal would empty at one end of each face, and the box behind it)."""
+    simulation = wind_tunnel(
+        tmp_path, 2, case={"angle": -30.0}, integrator={"name": "euler"},
+        domain={"periodic": [False, False],
+                "faces": {"x_lower": "inflow", "x_upper": "outflow",
+                          "y_lower": "outflow", "y_upper": "inflow"}})
+    box = simulation.boundary.fluid
+    first = simulation.state.copy()
+    before = box_totals(simulation, first)
+    counts = []
+
+    class Count(Callback):
+        name = "count"
+
+        def after_step(self, run, previous, new, dt):
+            counts.append(int(box(new.positions).sum()))
+
+    simulation.callbacks.append(Count())
+    state = simulation.run()
+    stream = np.array([1.0, 2.0 * np.cos(np.pi / 6), -2.0 * np.sin(np.pi / 6), 1.0 / 1.4])
+    inside = box(state.positions)
+    assert np.abs(simulation.primitives(state)[inside] - stream).max() < 1e-12
+    # Every particle that was in the box has left, and the box has stayed filled: a
+    # lattice moving obliquely through a box holds a count that varies by about its
+    # particles along the edges (measured: 183 to 208 of 200, mean 0.7 % below), so the
+    # mean within 3 % and no step below 85 % (with each new particle put a layer's
+    # depth behind along the normal, measured: a mean of 70 and, at one step, none).
+    assert not np.isin(first.ids[box(first.positions)], state.ids[inside]).any()
+    start = int(box(first.positions).sum())
+    assert abs(np.mean(counts) / start - 1.0) < 0.03 and min(counts) > 0.85 * start, (
+        np.mean(counts), min(counts), max(counts), start)
+    attributes = simulation.boundary.attributes()
+    left = sum(attributes[f"left_through_{face}"]
+               for face in ("x_lower", "x_upper", "y_lower", "y_upper"))
+    assert np.abs(before - left - box_totals(simulation, state)).max() < 1e-12 * before[0]
+
+
 @pytest.mark.parametrize("change, message", [
     ({"domain": {"inflow": {"rho": 1.0, "vx": 2.0, "p": 1.0}}},
      r"^\[domain\] inflow: missing variable 'vy' \(equation 'euler' has rho, vx, vy, p\)$"),
     ({"domain": {"inflow": {"rho": 1.0, "vx": -1.0, "vy": 0.0, "p": 1.0}}},
      r"^\[domain\] faces.x_lower = 'inflow': the imposed velocity's component into the "
-     r"box is -1; it must be positive$"),
+     r"box is -1; it must not be negative$"),
     ({"scheme": {"name": "vila", "motion": "eulerian"}},
      r"^\[scheme\] motion = 'eulerian' keeps the particles in place: inflow and outflow "
      r"faces need moving particles$"),
