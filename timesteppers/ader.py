@@ -180,6 +180,10 @@ class ADER(TimeIntegrator):
         flux_average: Literal["state", "gauss"] = Field(
             "state", description="state: flux of the time-averaged predictor (eq. 39); "
                                  "gauss: flux averaged over the Gauss points in time")
+        time_step: Literal["element", "particle"] = Field(
+            "element", description="the signal speeds the step is chosen from: element, "
+                                   "over the element's nodes; particle, of the particle's "
+                                   "state at t^n")
         order_reduction: int = Field(3, ge=0, le=10, description="rounds per step of "
                                      "the a-posteriori order reduction: particles whose new "
                                      "state is inadmissible, with the particles they pair "
@@ -260,7 +264,7 @@ class ADER(TimeIntegrator):
         velocity = self._buffer("velocity", (n, d))
         speed = self._buffer("speed", (n,))
         loops.initial_data(fields, column, state.conserved, n, half_width, params, nodes,
-                           velocity, speed)
+                           velocity, speed, self.parameters.time_step == "particle")
         # The element moves with the particle, whose velocity is the fluid's only for
         # Lagrangian motion; the predictor is written in the element's frame.
         velocity[:] = scheme.particle_velocity(state, velocity)

@@ -123,11 +123,12 @@ def along_axes(matrix, values, scratch):
 
 @njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def initial_data(fields, column, conserved, n_local, half_width, params, nodes_out,
-                 velocity_out, speed_out):
+                 velocity_out, speed_out, own_state):
     """The reconstruction at t^n at the spatial nodes of every local element,
     ``nodes_out (N, NS, NVAR)``; the frame velocity v_i ``(N, DIM)``; and the largest
-    signal speed relative to the frame over the element's nodes and the coordinate
-    directions, ``speed_out (N,)``, from which the step is chosen."""
+    signal speed relative to the frame over the coordinate directions, ``speed_out
+    (N,)``, from which the step is chosen: of the particle's state at t^n with
+    ``own_state``, else over the element's nodes."""
     nspatial = NSPATIAL
     chunks = min(n_local, 64)
     for c in prange(chunks):
@@ -144,6 +145,12 @@ def initial_data(fields, column, conserved, n_local, half_width, params, nodes_o
             for a in range(DIM):
                 velocity_out[i, a] = frame[a]
             fastest = 0.0
+            if own_state:
+                for a in range(DIM):
+                    for b in range(DIM):
+                        normal[b] = 1.0 if a == b else 0.0
+                    slow, fast = equation.wave_speeds(q, w, normal, params)
+                    fastest = max(fastest, abs(slow - frame[a]), abs(fast - frame[a]))
             for s in range(nspatial):
                 length = 0.0
                 for a in range(DIM):
@@ -156,6 +163,8 @@ def initial_data(fields, column, conserved, n_local, half_width, params, nodes_o
                 for v in range(NVAR):
                     nodes_out[i, s, v] = q[v]
                 for a in range(DIM):
+                    if own_state:
+                        break
                     for b in range(DIM):
                         normal[b] = 1.0 if a == b else 0.0
                     slow, fast = equation.wave_speeds(q, w, normal, params)

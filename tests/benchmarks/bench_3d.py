@@ -30,7 +30,8 @@ SCHEMES = {"first order + RK3": ({"name": "first-order"}, "rk3"),
            "ADER-WENO M = 2": ({"name": "mls-weno", "order": 2}, "ader")}
 
 
-def simulation_for(count: float, reconstruction, integrator, output, t_end=10.0):
+def simulation_for(count: float, reconstruction, integrator, output, t_end=10.0,
+                   time_step=None):
     """The periodic 3D blast on a lattice of about ``count`` particles."""
     from sphfv import Simulation
 
@@ -38,7 +39,9 @@ def simulation_for(count: float, reconstruction, integrator, output, t_end=10.0)
     axis = -1.5 + 3.0 * (np.arange(side) + 0.5) / side
     positions = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), -1).reshape(-1, 3)
     inside = np.linalg.norm(positions, axis=1) < 0.5
-    config = {"reconstruction": reconstruction, "integrator": {"name": integrator, "t_end": t_end},
+    stepping = {} if time_step is None or integrator != "ader" else {"time_step": time_step}
+    config = {"reconstruction": reconstruction,
+              "integrator": {"name": integrator, "t_end": t_end, **stepping},
               "domain": {"lower": [-1.5] * 3, "upper": [1.5] * 3, "periodic": True},
               "output": {"directory": output, "every": 0, "progress": False}}
     return Simulation.from_particles(
@@ -91,6 +94,8 @@ def main() -> None:
     parser.add_argument("--sizes", nargs="+", default=["1e5", "1e6"], choices=list(SIZES))
     parser.add_argument("--steps", type=int, default=2)
     parser.add_argument("--t-end", type=float, default=0.05)
+    parser.add_argument("--time-step", choices=("element", "particle"), default=None,
+                        help="ADER's [integrator] time_step (default: its own, element)")
     args = parser.parse_args()
     cores = numba.config.NUMBA_NUM_THREADS
     print(f"numba {numba.__version__}, numpy {np.__version__}, {os.cpu_count()} cores")
@@ -113,7 +118,7 @@ def main() -> None:
         walls = {}
         for integrator in ("rk3", "ader"):
             simulation = simulation_for(size, {"name": "mls-weno", "order": 2}, integrator,
-                                        output, t_end=args.t_end)
+                                        output, t_end=args.t_end, time_step=args.time_step)
             run_steps(simulation, 1)
             start = time.perf_counter()
             state = simulation.run()

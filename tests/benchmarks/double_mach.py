@@ -68,15 +68,15 @@ def plot(result, dx: float, path: str) -> None:
     # Woodward & Colella's 30 contours, from 1.731 to 20.92.
     levels = np.linspace(1.731, 20.92, 30)
     axes[0].tricontour(mesh, rho, levels=levels, colors="k", linewidths=0.4)
-    axes[0].set_xlim(0.0, 3.0)
+    axes[0].set_xlim(0.0, 3.25)
     axes[0].set_ylim(0.0, 1.0)
     axes[0].set_aspect("equal")
     axes[0].set_title(f"double Mach reflection, t = {result['time']:.3g}, MLS-WENO M = 2 + "
                       f"ADER, dx = 1/{1 / dx:.0f} ({result['particles']:,} particles): "
                       f"30 density contours 1.731-20.92", fontsize=8)
     axes[1].tricontour(mesh, rho, levels=levels, colors="k", linewidths=0.4)
-    axes[1].set_xlim(2.0, 3.0)
-    axes[1].set_ylim(0.0, 0.5)
+    axes[1].set_xlim(2.0, 3.2)
+    axes[1].set_ylim(0.0, 0.7)
     axes[1].set_aspect("equal")
     axes[1].set_title("the Mach stem, triple points and jet", fontsize=8)
     figure.tight_layout()
@@ -88,6 +88,7 @@ def main() -> None:
     parser.add_argument("--dx", type=float, default=1.0 / 60.0)
     parser.add_argument("--t-end", type=float, default=0.2)
     parser.add_argument("--plot", help="PNG of the density contours")
+    parser.add_argument("--save", help="the box's particles at the end (.npz: x, rho)")
     arguments = parser.parse_args()
     with tempfile.TemporaryDirectory() as output:
         result = run(arguments.dx, output, arguments.t_end)
@@ -100,6 +101,8 @@ def main() -> None:
           f"{result['exact']:.4f}, {(result['incident'] - result['exact']) / arguments.dx:+.2f}"
           f" dx); Mach stem on the wall: x = {result['stem']:.4f}; largest density "
           f"{result['max']:.2f}; mass balance {result['balance']:+.1e}")
+    if arguments.save:
+        np.savez(arguments.save, x=result["x"], rho=result["rho"])
     if arguments.plot:
         plot(result, arguments.dx, arguments.plot)
 

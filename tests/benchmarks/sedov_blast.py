@@ -58,7 +58,8 @@ the table goes on.
 Options: ``--dx`` (default: the case's, 0.02, 120^2 = 14,400 particles), ``--t-end``
 (default: the case's, 0.7), ``--only I [I ...]`` (indices of the configurations above),
 ``--cfl`` (default: the configuration's, 0.4), ``--volume evolved|recomputed`` (the
-``[scheme]`` key of every configuration, default evolved).
+``[scheme]`` key of every configuration, default evolved), ``--time-step element|particle``
+(``[integrator] time_step`` of the ADER configurations, default ADER's, element).
 
 Threads: on a machine whose cores are busy with other work, run with
 ``NUMBA_NUM_THREADS=1``. The closed geometry's conjugate gradients open about seven
@@ -146,7 +147,7 @@ def blast_radius(positions: np.ndarray, volumes: np.ndarray, density: np.ndarray
 
 def config_dict(configuration: Configuration, dx: float | None, t_end: float | None,
                 cfl: float | None, directory: str, volume: str = "evolved",
-                case_name: str = "sedov") -> dict:
+                case_name: str = "sedov", time_step: str | None = None) -> dict:
     scheme = {"name": "vila", "geometry": configuration.geometry,
               "motion": configuration.motion, "volume": volume}
     if configuration.form is not None:
@@ -159,6 +160,8 @@ def config_dict(configuration: Configuration, dx: float | None, t_end: float | N
         integrator["t_end"] = t_end
     if cfl is not None:
         integrator["cfl"] = cfl
+    if time_step is not None and configuration.integrator == "ader":
+        integrator["time_step"] = time_step
     case = {"name": case_name}
     if dx is not None:
         case["dx"] = dx
@@ -174,7 +177,7 @@ def run(configuration: Configuration, arguments) -> dict:
         try:
             simulation = Simulation.from_config(config_dict(
                 configuration, arguments.dx, arguments.t_end, arguments.cfl, output,
-                arguments.volume, arguments.case))
+                arguments.volume, arguments.case, arguments.time_step))
             initial = simulation.state.volumes @ simulation.state.conserved
             particles = simulation.state.size
             state = simulation.run()
@@ -214,6 +217,9 @@ def main() -> None:
     parser.add_argument("--cfl", type=float, default=None)
     parser.add_argument("--volume", choices=("evolved", "recomputed"), default="evolved",
                         help="[scheme] volume of every configuration")
+    parser.add_argument("--time-step", choices=("element", "particle"), default=None,
+                        help="[integrator] time_step of the ADER configurations "
+                             "(default: ADER's, element)")
     arguments = parser.parse_args()
     indices = arguments.only if arguments.only is not None else range(len(CONFIGURATIONS))
     for i in indices:

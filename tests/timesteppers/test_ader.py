@@ -212,6 +212,30 @@ def test_ader_reports_its_predictor_in_snapshots_and_at_the_end_of_a_run(tmp_pat
     assert "Picard iterations per particle" in capsys.readouterr().err
 
 
+def test_ader_chooses_its_step_from_the_particles_states_or_from_the_element_nodes(tmp_path):
+    """On smooth simple waves, relative to the particle the fastest signal of its own
+    state is its sound speed, so ``time_step = "particle"`` gives dt = CFL min_i V_i /
+    c_i exactly; the element's nodes carry the neighbourhood's other velocities, so
+    ``"element"`` gives a shorter step (measured: by 3.8e-5 relative, the waves being
+    smooth on the element)."""
+    steps = {}
+    for time_step in ("element", "particle"):
+        simulation = Simulation.from_config({
+            "case": {"name": "simple-waves", "dx": 0.01},
+            "reconstruction": {"name": "mls-weno"},
+            "integrator": {"name": "ader", "max_steps": 1, "cfl": 0.4,
+                           "time_step": time_step},
+            "output": {"directory": str(tmp_path / time_step), "progress": False,
+                       "every": 0}})
+        first = simulation.state
+        rho, _, p = simulation.primitives(first).T
+        exact = 0.4 * np.min(first.volumes / np.sqrt(simulation.equation.parameters.gamma
+                                                     * p / rho))
+        steps[time_step] = simulation.run().time - first.time
+    assert steps["particle"] == pytest.approx(exact, rel=1e-12)
+    assert steps["element"] < steps["particle"]
+
+
 def blast_between_walls(tmp_path, order_reduction):
     """Woodward & Colella's blasts at 100 particles, closed geometry, MLS-WENO M = 2 +
     ADER to t = 0.025: without the order reduction a pressure goes negative at t =
