@@ -18,7 +18,7 @@ BAD = [
      "[equation] unknown key 'gama'; valid keys: name, gamma"),
     ({"case": {"name": "sod"}, "equation": {"name": "eulr"}},
      "unknown equation 'eulr'; valid choices: euler"),
-    ({"case": {"name": "sodd"}}, "unknown case 'sodd'; valid choices: alfven-wave, alfven-wave-3d, brio-wu, ep1,"),
+    ({"case": {"name": "sodd"}}, "unknown case 'sodd'; valid choices: alfven-wave, alfven-wave-3d, brio-wu, double-mach-reflection, ep1,"),
     ({"case": {"name": "sod"}, "riemann": {"name": "roe"}}, "unknown riemann 'roe'"),
     ({"case": {"name": "sod"}, "nonsense": {}}, "unknown section [nonsense]"),
     ({"case": {"name": "sod"}, "equation": {"gamma": 1.0}}, "[equation] gamma: Input should be greater than 1"),
