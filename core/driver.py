@@ -55,25 +55,27 @@ class Neighbourhood:
 
     def with_neighbours(self, flags: np.ndarray) -> np.ndarray:
         """The local particles ``(N,)`` (bool) that are flagged in ``flags (N,)`` or pair
-        with one that is: a ghost counts as its source, and across MPI ranks a halo
-        particle's flag comes from the rank that holds it (which marks its own side of
-        the pair from its own list)."""
-        extended = self.of_locals(flags.astype(float)) > 0.0
-        out = flags.copy()
-        _spread(self.neighbours, self.counts, extended, self.particles.source, out)
+        with one that is (the flags widened by one kernel support): a ghost carries its
+        source's flag, and since every local lists every ghost within reach, the local
+        on the far side of a periodic face, a wall or a rank boundary marks itself from
+        its own list."""
+        out = np.empty(self.size, np.bool_)
+        _widen(self.neighbours, self.counts, self.size, self.of_locals(flags), out)
         return out
 
 
 @njit(cache=True)
-def _spread(neighbours, counts, flags, source, out):
-    n = out.shape[0]
-    for i in range(n):
-        for k in range(counts[i]):
-            j = neighbours[i, k]
-            if flags[j]:
+def _widen(neighbours, counts, n_local, marked, out):
+    """``out[i]``: particle i or one of its pair neighbours is ``marked (M,)``."""
+    for i in range(n_local):
+        out[i] = marked[i]
+    for i in range(n_local):
+        for m in range(counts[i]):
+            j = neighbours[i, m]
+            if marked[j]:
                 out[i] = True
-            if flags[i] and source[j] < n:
-                out[source[j]] = True
+            if marked[i] and j < n_local:
+                out[j] = True
 
 
 def neighbourhood(state, boundary: Boundary, search: PairSearch, smoothing_length: np.ndarray,

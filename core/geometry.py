@@ -69,22 +69,6 @@ def adjacency(neighbours, counts, index, n_local, offsets, columns):
     return offsets[n_local]
 
 
-@njit(cache=True)
-def widen(neighbours, counts, n_local, marked, out):
-    """``out[i]``: particle i or one of its pair neighbours is ``marked`` (the marks
-    widened by one kernel support); ``marked (M,)`` over the locals and ghosts (a ghost
-    its source's mark)."""
-    for i in range(n_local):
-        out[i] = marked[i]
-    for i in range(n_local):
-        for m in range(counts[i]):
-            j = neighbours[i, m]
-            if marked[j]:
-                out[i] = True
-            if marked[i] and j < n_local:
-                out[j] = True
-
-
 @njit(cache=True, parallel=PARALLEL)
 def laplacian(offsets, columns, x, out):
     """``out = L x`` on the N rows of the graph, for ``x (M, DIM)``, M >= N (the rows'

@@ -36,49 +36,53 @@ def velocities(conserved, params, primitive, velocity):
         equation.velocity(conserved[i], primitive[i], params, velocity[i])
 
 
+# What ``inadmissibility`` returns for an admissible particle.
+ADMISSIBLE = -4
+
+
+@njit(cache=True, inline="always")
+def inadmissibility(i, positions, volumes, conserved, params, positive, primitive):
+    """What is wrong with particle i: ``-3`` a non-finite position (checked only if
+    ``positions`` has a row per particle; pass an empty array to skip), ``-2`` a
+    non-finite conserved variable, ``-1`` a non-positive or non-finite volume,
+    ``k >= 0`` primitive variable k non-positive or non-finite (k indexes
+    ``positive``), else ``ADMISSIBLE``. Fills ``primitive[i]``."""
+    if positions.shape[0] == conserved.shape[0]:
+        for a in range(positions.shape[1]):
+            if not math.isfinite(positions[i, a]):
+                return -3
+    for v in range(conserved.shape[1]):
+        if not math.isfinite(conserved[i, v]):
+            return -2
+    if not (volumes[i] > 0.0 and math.isfinite(volumes[i])):
+        return -1
+    equation.cons2prim(conserved[i], params, primitive[i])
+    for k in range(positive.shape[0]):
+        value = primitive[i, positive[k]]
+        if not (value > 0.0 and math.isfinite(value)):
+            return k
+    return ADMISSIBLE
+
+
 @njit(cache=True)
 def first_inadmissible(positions, volumes, conserved, params, positive, primitive):
-    """The first particle whose state is not admissible, and what is wrong.
-
-    Returns ``(i, code)``: ``i = -1`` if all are admissible; ``code = -3`` a non-finite
-    position (checked only if ``positions`` has a row per particle; pass an empty
-    array to skip), ``-2`` a non-finite conserved variable, ``-1`` a non-positive or
-    non-finite volume, ``k >= 0`` primitive variable k non-positive or non-finite
-    (k indexes ``positive``). Fills ``primitive``.
-    """
-    check_positions = positions.shape[0] == conserved.shape[0]
+    """The first particle whose state is not admissible, and what is wrong: ``(i,
+    code)``, ``i = -1`` if all are admissible, ``code`` as ``inadmissibility``'s."""
     for i in range(conserved.shape[0]):
-        if check_positions:
-            for a in range(positions.shape[1]):
-                if not math.isfinite(positions[i, a]):
-                    return i, -3
-        for v in range(conserved.shape[1]):
-            if not math.isfinite(conserved[i, v]):
-                return i, -2
-        if not (volumes[i] > 0.0 and math.isfinite(volumes[i])):
-            return i, -1
-        equation.cons2prim(conserved[i], params, primitive[i])
-        for k in range(positive.shape[0]):
-            value = primitive[i, positive[k]]
-            if not (value > 0.0 and math.isfinite(value)):
-                return i, k
+        code = inadmissibility(i, positions, volumes, conserved, params, positive, primitive)
+        if code != ADMISSIBLE:
+            return i, code
     return -1, 0
 
 
 @njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def admissible(volumes, conserved, params, positive, primitive, out):
-    """``out (N,)``: whether each particle's volume is positive and finite, its conserved
-    variables finite and its primitives ``positive`` positive and finite (what
-    ``first_inadmissible`` asks, for every particle). Fills ``primitive``."""
+    """``out (N,)``: whether each particle is admissible (``inadmissibility``, without
+    positions). Fills ``primitive``."""
+    no_positions = np.empty((0, 1))
     for i in prange(conserved.shape[0]):
-        good = volumes[i] > 0.0 and math.isfinite(volumes[i])
-        for v in range(conserved.shape[1]):
-            good = good and math.isfinite(conserved[i, v])
-        equation.cons2prim(conserved[i], params, primitive[i])
-        for k in range(positive.shape[0]):
-            value = primitive[i, positive[k]]
-            good = good and value > 0.0 and math.isfinite(value)
-        out[i] = good
+        out[i] = inadmissibility(i, no_positions, volumes, conserved, params, positive,
+                                 primitive) == ADMISSIBLE
 
 
 class ParticleKernels:

@@ -45,6 +45,9 @@ class Open(Wall):
                       (self.lower if k % 2 == 0 else self.upper)[k // 2],
                       1.0 if k % 2 == 0 else -1.0)
                      for k, face in enumerate(domain.faces) if face in ("inflow", "outflow")]
+        # Whether a region (an index into ``open``, -1 for the box: the last entry) is
+        # an inflow face's.
+        self.inflow_faces = np.array([kind == "inflow" for _, kind, *_ in self.open] + [False])
         self.width = np.full(len(self.open), np.nan)
         self.left = np.zeros((len(self.open), 0))
         self.particles_left = np.zeros(len(self.open), np.int64)
@@ -164,8 +167,7 @@ class Open(Wall):
                             np.concatenate(conserved), np.concatenate(ids), state.time,
                             state.step)
         regions = self._regions(new.positions)[0]
-        inflow = np.array([kind == "inflow" for _, kind, *_ in self.open] + [False])
-        fed = np.flatnonzero(inflow[regions])
+        fed = np.flatnonzero(self.inflow_faces[regions])
         new.conserved[fed] = self._inflow(state.time, new.positions[fed])
         self._extrapolate(new, regions)
         self._check_inflow_direction(new)
@@ -225,7 +227,7 @@ class Open(Wall):
         gained = (new.volumes[buffer, None] * new.conserved[buffer]
                   - previous.volumes[buffer, None] * previous.conserved[buffer])
         np.add.at(left[:, :-1], before[buffer], gained)
-        inflow = np.array([kind == "inflow" for _, kind, *_ in self.open] + [False])
+        inflow = self.inflow_faces
         # The layers move with the velocity of their states at the start of the step,
         # untouched by the truncated support at their far edge.
         velocity = self.kernels.velocities(previous.conserved, new.dimension)

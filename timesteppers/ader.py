@@ -279,7 +279,8 @@ class ADER(TimeIntegrator):
                       self.parameters.tolerance, self.parameters.max_iterations,
                       rows, centre, divergence, iterations, status)
         predicted = clock()
-        new, rate, half = self._advance(state, scheme, dt, velocity, centre, divergence, rows)
+        new, rate, half = self._advance(state, scheme, predictor, dt, velocity, centre,
+                                        divergence, rows)
         search, fluxes = rate.timings["search"], rate.timings["fluxes"]
         reduced = np.zeros(n, np.bool_)
         for _ in range(self.parameters.order_reduction):
@@ -288,8 +289,8 @@ class ADER(TimeIntegrator):
                 break
             reduced = scheme.with_neighbours(half, reduced | inadmissible)
             self._first_order(state, predictor, equation, reduced, rows, centre, divergence)
-            new, rate, half = self._advance(state, scheme, dt, velocity, centre, divergence,
-                                            rows)
+            new, rate, half = self._advance(state, scheme, predictor, dt, velocity, centre,
+                                            divergence, rows)
             search, fluxes = search + rate.timings["search"], fluxes + rate.timings["fluxes"]
         new.time, new.step = state.time + dt, state.step + 1
         self.statistics.record(iterations, status, {
@@ -297,7 +298,8 @@ class ADER(TimeIntegrator):
             "search": search, "fluxes": fluxes}, int(reduced.sum()))
         return new, dt
 
-    def _advance(self, state, scheme, dt, velocity, centre, divergence, rows):
+    @staticmethod
+    def _advance(state, scheme, predictor, dt, velocity, centre, divergence, rows):
         """The update (step 4) from the predictor's ``rows``, ``centre`` and
         ``divergence``: the new state, its right-hand side, and the state at t^{n+1/2}."""
         # Volumes at t^{n+1/2} from the fluid's divergence: exact for Lagrangian motion,
@@ -308,7 +310,7 @@ class ADER(TimeIntegrator):
                              state.volumes * np.exp(0.5 * dt * moving * divergence), centre,
                              state.ids, state.time + 0.5 * dt, state.step)
         scheme.update_volumes(half, keep_extensive=False)
-        rate = scheme.rhs(half, Midpoints(self._bound[1], rows))
+        rate = scheme.rhs(half, Midpoints(predictor, rows))
         new = combine(0.0, state, 1.0, state, dt, rate)
         scheme.update_volumes(new)
         return new, rate, half

@@ -121,6 +121,19 @@ def along_axes(matrix, values, scratch):
                 values[s, v] = scratch[s, v]
 
 
+@njit(cache=True, inline="always")
+def frame_speed(q, w, frame, params, normal):
+    """The largest signal speed of the state (q, w) relative to the frame velocity
+    ``frame (DIM,)`` along the coordinate directions (``normal`` is scratch)."""
+    fastest = 0.0
+    for a in range(DIM):
+        for b in range(DIM):
+            normal[b] = 1.0 if a == b else 0.0
+        slow, fast = equation.wave_speeds(q, w, normal, params)
+        fastest = max(fastest, abs(slow - frame[a]), abs(fast - frame[a]))
+    return fastest
+
+
 @njit(cache=True, parallel=PARALLEL, error_model="numpy")
 def initial_data(fields, column, conserved, n_local, half_width, params, nodes_out,
                  velocity_out, speed_out, own_state):
@@ -144,13 +157,7 @@ def initial_data(fields, column, conserved, n_local, half_width, params, nodes_o
             equation.velocity(q, w, params, frame)
             for a in range(DIM):
                 velocity_out[i, a] = frame[a]
-            fastest = 0.0
-            if own_state:
-                for a in range(DIM):
-                    for b in range(DIM):
-                        normal[b] = 1.0 if a == b else 0.0
-                    slow, fast = equation.wave_speeds(q, w, normal, params)
-                    fastest = max(fastest, abs(slow - frame[a]), abs(fast - frame[a]))
+            fastest = frame_speed(q, w, frame, params, normal) if own_state else 0.0
             for s in range(nspatial):
                 length = 0.0
                 for a in range(DIM):
@@ -162,13 +169,8 @@ def initial_data(fields, column, conserved, n_local, half_width, params, nodes_o
                 reconstruction.midpoint_state(fields, column, i, normal, length, params, q, w)
                 for v in range(NVAR):
                     nodes_out[i, s, v] = q[v]
-                for a in range(DIM):
-                    if own_state:
-                        break
-                    for b in range(DIM):
-                        normal[b] = 1.0 if a == b else 0.0
-                    slow, fast = equation.wave_speeds(q, w, normal, params)
-                    fastest = max(fastest, abs(slow - frame[a]), abs(fast - frame[a]))
+                if not own_state:
+                    fastest = max(fastest, frame_speed(q, w, frame, params, normal))
             speed_out[i] = fastest
 
 

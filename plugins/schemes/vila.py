@@ -361,12 +361,9 @@ class Vila(ReconstructingScheme):
         the shifting velocity ``(N, d)``."""
         n = state.size
         closure, area, shift, empty = self.geometry(hood, renormalisation)
-        edge = np.zeros(n, np.bool_)
         if not self.closed:
-            return None, edge, shift
-        if self.free_edges:
-            self.closure.compiled.widen(hood.neighbours, hood.counts, n, hood.of_locals(empty),
-                                        edge)
+            return None, np.zeros(n, np.bool_), shift
+        edge = hood.with_neighbours(empty) if self.free_edges else np.zeros(n, np.bool_)
         residual = state.volumes[:, None] * closure
         scale = self.boundary.global_maximum(float(np.max(state.volumes * area, initial=0.0)))
         ranks, mirror = self.boundary.ranks, hood.particles.mirror
