@@ -20,7 +20,7 @@ HEIGHT = 0.5
 
 class WindTunnel(Case):
     """A stream of ideal gas (rho = 1, sound speed 1, Mach 2) in at x = 0, out at x = 1,
-    at ``angle`` to the x axis."""
+    along x or at an angle to it."""
 
     name = "wind-tunnel"
     dimension = 2
