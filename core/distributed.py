@@ -148,6 +148,11 @@ KEY_BITS = {1: 62, 2: 31, 3: 20}
 # Steps over which the ranks' computing times are summed before they are compared: a
 # single step's time is too noisy on a shared machine to re-cut on.
 COST_WINDOW = 10
+# A cost cut leaves no rank fewer than this share of the mean count, or the curve is cut
+# to equal counts instead. Where a step's fixed costs dominate (a small run) the time per
+# particle is a rank's overhead divided by its count: cuts on it keep whatever shares the
+# ranks have, and the noise of each window moves them, until a piece has nothing left.
+SMALLEST_COST_SHARE = 0.25
 
 
 @njit(cache=True)
@@ -176,8 +181,10 @@ class Decomposition:
     With ``balance = "cost"``, the computing time each rank reports (:meth:`measure`)
     is judged over every COST_WINDOW steps: when the largest is more than
     ``imbalance`` times the mean, the curve is re-cut to equal cost, each rank's time
-    spread evenly over its particles. With ``"count"`` (and before any time is
-    reported) it is re-cut to equal counts when the largest count is out of balance."""
+    spread evenly over its particles, unless that would leave a rank fewer than
+    SMALLEST_COST_SHARE of the mean count (then to equal counts). With ``"count"`` (and
+    before any time is reported) it is re-cut to equal counts when the largest count is
+    out of balance."""
 
     ranks: Ranks
     lower: np.ndarray
@@ -268,7 +275,13 @@ class Decomposition:
                                for k in range(4)), state.time, state.step)
 
     def _recut(self, keys: np.ndarray, by: str, weight: float = 1.0) -> None:
-        self.cuts = self._cut(keys, weight)
+        cuts = self._cut(keys, weight)
+        if by == "cost":
+            owners = np.searchsorted(cuts, keys, side="right")
+            counts = self.ranks.total(np.bincount(owners, minlength=self.ranks.size))
+            if counts.min() < SMALLEST_COST_SHARE * counts.mean():
+                cuts, by = self._cut(keys), "count"
+        self.cuts = cuts
         self.history.append((self.migrations, by))
 
     def distribute(self, state: ParticleState) -> ParticleState:

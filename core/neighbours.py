@@ -61,9 +61,12 @@ def cell_keys(positions, lower, inverse_cell, ncells, keys):
 
 @njit(cache=True)
 def bounding_box(positions):
-    """Lower and upper corners (DIM,) of the positions."""
-    lower = np.empty(DIM)
-    upper = np.empty(DIM)
+    """Lower and upper corners (DIM,) of the positions (the origin, for none: a rank
+    without particles)."""
+    lower = np.zeros(DIM)
+    upper = np.zeros(DIM)
+    if positions.shape[0] == 0:
+        return lower, upper
     for a in range(DIM):
         lower[a] = positions[0, a]
         upper[a] = positions[0, a]
@@ -354,7 +357,7 @@ class PairSearch(_CellSearch):
         """``neighbours (n_local, cap + 1)`` int32 and ``counts (n_local,)`` int32: the
         pairs within ``support * h_ij``."""
         c = self.compiled
-        keys, ncell, ncells = self._keys(positions, support * float(smoothing_length.max()))
+        keys, ncell, ncells = self._keys(positions, support * float(smoothing_length.max(initial=0.0)))
         local_start, local_order = c.counting_sort(keys[:n_local], ncell)
         ghost_start, ghost_order = c.counting_sort(keys[n_local:], ncell)
         return self._fill(n_local, lambda neighbours, counts: c.half_pairs(
@@ -373,7 +376,7 @@ class StencilSearch(_CellSearch):
         """``neighbours (n_local, cap + 1)`` int32 and ``counts (n_local,)``: particle i's
         neighbours within ``radius[i]`` among all M positions (itself excluded)."""
         c = self.compiled
-        keys, ncell, ncells = self._keys(positions, float(radius.max()))
+        keys, ncell, ncells = self._keys(positions, float(radius.max(initial=0.0)))
         start, order = c.counting_sort(keys, ncell)
         return self._fill(n_local, lambda neighbours, counts: c.full_lists(
             chunk_count(n_local), positions, radius, n_local, ncells, keys, start, order,

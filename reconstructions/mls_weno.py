@@ -244,7 +244,7 @@ class MLSWENO(Reconstruction):
         return (2.0 + 2.0 * mls_fit.EDGE_TOLERANCE) * self.scale(volumes, dimension)
 
     def stencil_radius(self, volumes, dimension):
-        return float(self.reach(volumes, dimension).max())
+        return float(self.reach(volumes, dimension).max(initial=0.0))
 
     def compiled_constants(self, equation, dimension):
         return {"DIM": dimension, "ORDER": self.parameters.order,

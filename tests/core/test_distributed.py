@@ -141,6 +141,46 @@ def test_one_two_and_three_ranks_end_in_the_same_state(tmp_path, run):
                                            atol=1e-12 * np.abs(expected).max())
 
 
+EMPTY_RANK_SCRIPT = """
+import sys
+from sphfv.core import distributed
+from sphfv.core.app.cli import main
+
+cut = distributed.Decomposition._cut
+
+
+def leave_rank_1_empty(self, keys, weight=1.0):
+    cuts = cut(self, keys, weight)
+    cuts[1] = cuts[0]
+    return cuts
+
+
+distributed.Decomposition._cut = leave_rank_1_empty
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@needs_mpi
+@pytest.mark.parametrize("run", ["sod-outflow-ader", "closed-ep1"])
+def test_a_rank_without_particles_runs_along_and_changes_nothing(tmp_path, run):
+    # Every cut gives rank 1 of 3 an empty piece of the curve: it holds no particle
+    # from the start, yet takes part in every collective step.
+    script = tmp_path / "empty.py"
+    script.write_text(EMPTY_RANK_SCRIPT)
+    common = ["integrator.name=rk3", *RUNS[run], "output.progress=false"]
+    config = tmp_path / "run.toml"
+    config.write_text('[integrator]\nname = "rk3"\nt_end = 0.1\n')
+    _serial("run", str(config), *_sets(common, [f"output.directory={tmp_path / 'one'}"]))
+    result = subprocess.run(["mpiexec", "-n", "3", sys.executable, str(script), "run",
+                             str(config), *_sets(common, [f"output.directory={tmp_path}/three"])],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    one, three = _final(tmp_path / "one"), _final(tmp_path / "three")
+    np.testing.assert_array_equal(three["id"], one["id"])
+    assert three["attributes"]["step"] == one["attributes"]["step"] > 1
+    assert _relative_difference(one, three) < 1e-12
+
+
 @needs_mpi
 def test_a_restart_crosses_rank_counts_both_ways(tmp_path):
     common = ["integrator.name=rk3", *CASES["ep1"], *SCHEMES["rk-weno-2"],
@@ -248,6 +288,46 @@ def test_a_rank_that_computes_longer_gets_fewer_particles_at_the_next_cut(tmp_pa
     # re-cut to equal cost: within one particle's cost (3e-6 of a mean 1.67e-3).
     assert "cuts [(0, 'count'), (1, 'cost')]" in output, output
     assert float(re.search(r"imbalance (\S+)", output).group(1)) <= 1.0 + 2 * 3e-6 / 1.67e-3
+
+
+FIXED_COST_SCRIPT = """
+import numpy as np
+from sphfv.core.distributed import COST_WINDOW, Decomposition, world
+from sphfv.core.state import ParticleState
+
+ranks = world(required=True)
+rng = np.random.default_rng(ranks.rank)
+n = 1000
+state = ParticleState(rng.random((n, 2)), np.full(n, 0.5), np.zeros((n, 1)),
+                      np.arange(n) + n * ranks.rank)
+decomposition = Decomposition(ranks, np.zeros(2), np.ones(2), imbalance=1.1)
+state = decomposition.migrate(state)
+smallest = n
+for window in range(12):
+    # A step's time that does not depend on the count (a small run's fixed costs),
+    # rank 0's 1.3 times the others'.
+    for _ in range(COST_WINDOW):
+        decomposition.measure(1.3 if ranks.rank == 0 else 1.0)
+    state = decomposition.migrate(state)
+    smallest = min(smallest, min(ranks.allgather(state.size)))
+if ranks.root:
+    print(f"cuts {[by for _, by in decomposition.history]}", flush=True)
+    print(f"smallest {smallest}", flush=True)
+"""
+
+
+@needs_mpi
+def test_cost_cuts_on_fixed_costs_do_not_drift_a_rank_to_nothing(tmp_path):
+    # Each cost cut gives rank 0 (3.3 / 3.9) of its count: 1000 x 0.846^k, below a
+    # quarter of the mean after nine cuts; then the curve is cut to equal counts.
+    script = tmp_path / "fixed.py"
+    script.write_text(FIXED_COST_SCRIPT)
+    result = subprocess.run(["mpiexec", "-n", "3", sys.executable, str(script)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    cuts = re.search(r"cuts \[(.*)\]", result.stdout).group(1)
+    assert "'cost'" in cuts and "'count'" in cuts.split(",", 1)[1], result.stdout
+    assert int(re.search(r"smallest (\d+)", result.stdout).group(1)) >= 250, result.stdout
 
 
 @needs_mpi
