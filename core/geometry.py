@@ -183,7 +183,7 @@ def _same(values):
 
 
 def conjugate_gradients(offsets, columns, b, unknown, x, tolerance, max_iterations,
-                        extend=_same, total=_same, maximum=_same):
+                        extend=_same, total=_same, maximum=_same, precondition=None):
     """Solve ``(L x)_i = -b_i`` on the particles with ``unknown[i]``, with x held at its
     initial value on the others (a Dirichlet condition; with none held, L is singular
     and the consistent system is solved up to a constant), for every component by
@@ -198,38 +198,162 @@ def conjugate_gradients(offsets, columns, b, unknown, x, tolerance, max_iteratio
     rank holds its rows and ``total`` and ``maximum`` reduce over the ranks, so that
     every rank takes the same iterations. An iteration is one extension, three
     compiled parallel regions (each a wake-up of numba's threads) and three
-    reductions."""
+    reductions.
+
+    ``precondition`` (residual ``(N, DIM)`` -> ``(N, DIM)``, symmetric positive
+    definite on the unknowns, zero on the held particles) makes it preconditioned
+    conjugate gradients: one more dot product and reduction per iteration."""
     residual, direction, product = np.empty_like(x), np.empty_like(x), np.empty_like(x)
-    rr, pap, rr_new = np.empty(DIM), np.empty(DIM), np.empty(DIM)
+    rz, pap, rr_new, rz_new = np.empty(DIM), np.empty(DIM), np.empty(DIM), np.empty(DIM)
     iterations = 0
     while True:
         largest = maximum(_residual(offsets, columns, extend(x), b, unknown, residual))
         if largest <= tolerance or iterations > max_iterations:
             return iterations, largest
-        direction[:] = residual
-        _dots(residual, residual, rr)
-        rr = total(rr)
+        z = residual if precondition is None else precondition(residual)
+        direction[:] = z
+        _dots(residual, z, rz)
+        rz = total(rz)
         # Restarted from the true residual whenever the recursive one says converged:
         # the recursion drifts from the true residual by round-off.
         while iterations <= max_iterations:
             iterations += 1
             _product(offsets, columns, extend(direction), unknown, product, pap)
             pap = total(pap)
-            largest = maximum(_update(x, residual, direction, product, rr, pap, rr_new))
+            largest = maximum(_update(x, residual, direction, product, rz, pap, rr_new))
             rr_new = total(rr_new)
             if largest <= 0.5 * tolerance:
                 break
-            beta = np.where(rr > 0.0, rr_new / np.where(rr > 0.0, rr, 1.0), 0.0)
-            rr = rr_new.copy()
-            _new_direction(residual, direction, beta)
+            if precondition is None:
+                z, rz_new = residual, rr_new
+            else:
+                z = precondition(residual)
+                _dots(residual, z, rz_new)
+                rz_new = total(rz_new)
+            beta = np.where(rz > 0.0, rz_new / np.where(rz > 0.0, rz, 1.0), 0.0)
+            rz = rz_new.copy()
+            _new_direction(z, direction, beta)
+
+
+# The multigrid preconditioner's hierarchy is built again when a solve takes more than
+# this many times the iterations of the first solve it preconditioned: the particles have
+# moved on from the graph it was built for.
+STALE_HIERARCHY = 2.0
+
+
+def _v_cycle(levels, coarse_solver, b: np.ndarray, level: int = 0) -> np.ndarray:
+    """One V-cycle from zero on ``b`` through the hierarchy's ``levels`` (pyamg's, each
+    with its operator A, restriction R, prolongation P and Gauss-Seidel smoothers, a
+    forward sweep before and a backward one after: a symmetric cycle): pyamg's own cycle as a preconditioner also computes two residual norms
+    per cycle, a third of its cost here."""
+    here = levels[level]
+    if len(levels) == 1:
+        return coarse_solver(here.A, b)
+    x = np.zeros_like(b)
+    here.presmoother(here.A, x, b)
+    coarse_b = here.R @ (b - here.A @ x)
+    if level == len(levels) - 2:
+        coarse_x = coarse_solver(levels[-1].A, coarse_b)
+    else:
+        coarse_x = _v_cycle(levels, coarse_solver, coarse_b, level + 1)
+    x += here.P @ coarse_x
+    here.postsmoother(here.A, x, b)
+    return x
+
+
+class Multigrid:
+    """Smoothed-aggregation algebraic multigrid (pyamg) as the preconditioner of the
+    closure's conjugate gradients: one V-cycle per component on the graph Laplacian of
+    this process's particles (on several MPI ranks each rank's block, a block-Jacobi
+    preconditioner). The hierarchy is kept while the particles are the same (by id) and
+    it still preconditions well (:data:`STALE_HIERARCHY`)."""
+
+    def __init__(self):
+        self.setups = 0
+        self._ids = None
+        self._place = None
+        self._cycle = None
+        self._first = None
+
+    def preconditioner(self, offsets: np.ndarray, columns: np.ndarray, unknown: np.ndarray,
+                       ids: np.ndarray):
+        """The function ``residual (N, d) -> (N, d)`` for this solve's graph (rows
+        ``offsets``, ``columns`` as in :func:`conjugate_gradients`; ``unknown (N,)``;
+        ``ids (N,)`` the particles' ids), from the kept hierarchy where it still fits."""
+        n = unknown.size
+        order = self._order(ids)
+        if order is None:
+            self._build(offsets, columns, unknown, ids)
+            order = np.arange(n)
+        cycle = self._cycle
+
+        def apply(residual):
+            z = np.empty_like(residual)
+            if n:
+                for a in range(residual.shape[1]):
+                    z[order, a] = cycle(np.ascontiguousarray(residual[order, a]))
+            z[~unknown] = 0.0
+            return z
+
+        return apply
+
+    def judge(self, iterations: int) -> None:
+        """Record a preconditioned solve's iterations; drop the hierarchy once solves take
+        STALE_HIERARCHY times the first's."""
+        if self._first is None:
+            self._first = max(iterations, 1)
+        elif iterations > STALE_HIERARCHY * self._first:
+            self._ids = None
+
+    def _order(self, ids: np.ndarray) -> np.ndarray | None:
+        """The rows of this solve in the hierarchy's order (row k of the hierarchy is
+        particle ``order[k]``), or None where the particles are not the hierarchy's."""
+        if self._ids is None or ids.size != self._ids.size:
+            return None
+        if ids.size and (ids.max() >= self._place.size or ids.min() < 0):
+            return None
+        rows = self._place[ids]
+        if np.any(rows < 0):
+            return None
+        order = np.empty_like(rows)
+        order[rows] = np.arange(ids.size)
+        return order
+
+    def _build(self, offsets, columns, unknown, ids):
+        import pyamg
+        import scipy.sparse as sparse
+
+        n = unknown.size
+        rows = np.repeat(np.arange(n), np.diff(offsets))
+        # The couplings among this process's unknowns; a held particle is its own row.
+        local = columns < n
+        coupled = local & unknown[rows] & unknown[np.where(local, columns, 0)]
+        degree = np.where(unknown, np.diff(offsets), 1).astype(float)
+        matrix = (sparse.csr_matrix((-np.ones(int(coupled.sum())),
+                                     (rows[coupled], columns[coupled])), shape=(n, n))
+                  + sparse.diags(degree)).tocsr()
+        matrix.sum_duplicates()
+        if n:
+            hierarchy = pyamg.smoothed_aggregation_solver(
+                matrix, B=np.ones((n, 1)), symmetry="symmetric", max_coarse=100,
+                presmoother=("gauss_seidel", {"sweep": "forward"}),
+                postsmoother=("gauss_seidel", {"sweep": "backward"}))
+            self._cycle = lambda b: _v_cycle(hierarchy.levels, hierarchy.coarse_solver, b)
+        self._ids = ids.copy()
+        self._place = np.full(int(ids.max()) + 1 if n else 0, -1, np.int64)
+        self._place[ids] = np.arange(n)
+        self._first = None
+        self.setups += 1
 
 
 class Closure:
     """The closed geometry's correction ``lambda (N, d)`` for one run: solves
     ``L lambda = -b`` on the pair graph of every right-hand side, warm-started from the
-    last correction of the same particles (by id)."""
+    last correction of the same particles (by id); with ``preconditioner =
+    "multigrid"`` by conjugate gradients preconditioned with :class:`Multigrid`."""
 
-    def __init__(self, dimension: int, tolerance: float, max_iterations: int):
+    def __init__(self, dimension: int, tolerance: float, max_iterations: int,
+                 preconditioner: str = "none"):
         from . import geometry as template
         from .specialise import specialise
 
@@ -237,6 +361,7 @@ class Closure:
         self.tolerance, self.max_iterations = tolerance, max_iterations
         self.compiled = specialise(template, {}, {"DIM": dimension})
         self._by_id = np.zeros((0, dimension))
+        self.multigrid = Multigrid() if preconditioner == "multigrid" else None
         self.solves = 0
         self.iterations = 0
         self.most_iterations = 0
@@ -269,9 +394,14 @@ class Closure:
         across = {} if extend is None else {"extend": extend}
         if ranks is not None:
             across.update(total=ranks.total, maximum=ranks.maximum)
+        if self.multigrid is not None:
+            across["precondition"] = self.multigrid.preconditioner(
+                offsets, columns[:used], ~edge[:n_local], ids[:n_local])
         iterations, residual = self.compiled.conjugate_gradients(
             offsets, columns[:used], closure, ~edge, correction, limit, self.max_iterations,
             **across)
+        if self.multigrid is not None:
+            self.multigrid.judge(iterations)
         if iterations > self.max_iterations:
             particles = n_local if ranks is None else ranks.total(n_local)
             raise ClosureError(f"closed geometry: conjugate gradients left a closure residual "

@@ -104,6 +104,10 @@ class Vila(ReconstructingScheme):
         closure_iterations: int = Field(20000, ge=1, le=100_000, description="closed "
                                         "geometry: conjugate gradient iterations at most "
                                         "per solve")
+        closure_preconditioner: Literal["none", "multigrid"] = Field(
+            "none", description="closed geometry: conjugate gradients plain (none) or "
+                                "preconditioned by smoothed-aggregation multigrid (pyamg), "
+                                "whose iterations do not grow with the particle count")
         pair_flux: Literal["midpoint", "third-order"] = Field(
             "midpoint", description="midpoint: the Riemann flux between the midpoint states "
                                     "(the paper's); third-order: minus 1/6 of the second "
@@ -170,7 +174,8 @@ class Vila(ReconstructingScheme):
                               f"'{reconstruction.name}' has degree {degree}, so its pair "
                               f"fluxes are no better than second order")
         self.closure = Closure(dimension, parameters.closure_tolerance,
-                               parameters.closure_iterations) if self.closed else None
+                               parameters.closure_iterations,
+                               parameters.closure_preconditioner) if self.closed else None
         self._divergence_pass = None
         self._moment_pass = None
         self._quality_pass = None

@@ -4,7 +4,7 @@
     python tests/benchmarks/bench_geometry.py --sizes 1e4 --steps 20 --integrator ader --order 2
 
 Runs ``--steps`` time steps of EP1 (ring lattice, free edge) for each configuration
-(geometry, motion) in alternating rounds and prints, per configuration, microseconds
+(geometry, motion, the closure's preconditioner) in alternating rounds and prints, per configuration, microseconds
 per particle per time step (the fastest round), the right-hand side's phases per
 particle and evaluation, and the conjugate-gradient iterations of the closed
 geometry's solves (mean and largest per solve). Unlike ``bench_vila.py``, which
@@ -20,25 +20,29 @@ import math
 import tempfile
 import time
 
-CONFIGURATIONS = (("kernel", "lagrangian"), ("closed", "lagrangian"), ("closed", "eulerian"),
-                  ("closed", "shifted"))
+# (geometry, motion, the closure's preconditioner)
+CONFIGURATIONS = (("kernel", "lagrangian", "none"), ("closed", "lagrangian", "none"),
+                  ("closed", "lagrangian", "multigrid"), ("closed", "eulerian", "none"),
+                  ("closed", "shifted", "none"))
 
 
-def simulation(count: float, geometry: str, motion: str, args, output: str):
+def simulation(count: float, geometry: str, motion: str, preconditioner: str, args,
+               output: str):
     from sphfv import Simulation
 
     reconstruction = ({"name": "first-order"} if args.order == 0
                       else {"name": "mls-weno", "order": args.order})
     config = {"case": {"name": "ep1", "dx": math.sqrt(math.pi * 1.5 ** 2 / count)},
-              "scheme": {"geometry": geometry, "motion": motion},
+              "scheme": {"geometry": geometry, "motion": motion,
+                         "closure_preconditioner": preconditioner},
               "reconstruction": reconstruction,
               "integrator": {"name": args.integrator, "max_steps": args.steps},
               "output": {"directory": output, "every": 0, "progress": False}}
     return Simulation.from_config(config)
 
 
-def timed(count, geometry, motion, args, output):
-    run = simulation(count, geometry, motion, args, output)
+def timed(count, geometry, motion, preconditioner, args, output):
+    run = simulation(count, geometry, motion, preconditioner, args, output)
     phases: dict[str, float] = {}
     evaluations = [0]
     rhs = run.scheme.rhs
@@ -74,19 +78,20 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as output:
         for size in args.sizes:
             count = float(size)
-            for geometry, motion in CONFIGURATIONS:  # compile every specialisation first
-                simulation(count, geometry, motion, args, output).scheme.rhs(
-                    simulation(count, geometry, motion, args, output).state)
+            for key in CONFIGURATIONS:  # compile every specialisation first
+                simulation(count, *key, args, output).scheme.rhs(
+                    simulation(count, *key, args, output).state)
             best: dict = {}
             for _ in range(args.rounds):
                 for key in CONFIGURATIONS:
                     result = timed(count, *key, args, output)
                     if key not in best or result["per_step"] < best[key]["per_step"]:
                         best[key] = result
-            for (geometry, motion), result in best.items():
+            for (geometry, motion, preconditioner), result in best.items():
                 phases = "  ".join(f"{k} {v:.3f}" for k, v in result["phases"].items())
                 mean, most = result["iterations"]
-                print(f"{result['particles']:>8} {geometry:>7} {motion:>10}  "
+                print(f"{result['particles']:>8} {geometry:>7} {motion:>10} "
+                      f"{preconditioner:>9}  "
                       f"{result['per_step']:8.3f} us/particle/step   per evaluation: {phases}"
                       f"   CG iterations {mean:.1f} (at most {most})", flush=True)
 

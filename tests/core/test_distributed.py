@@ -98,6 +98,9 @@ OTHERS = {
     "closed-ep1": [*CASES["ep1"], "scheme.geometry=closed"],
     "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
                                  "scheme.geometry=closed"],
+    # Multigrid preconditions each rank's block of the Laplacian (block Jacobi).
+    "closed-ep1-multigrid": [*CASES["ep1"], "scheme.geometry=closed",
+                             "scheme.closure_preconditioner=multigrid"],
     # Walls under gravity with the hydrostatic images, a free surface above.
     "tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3"],
     # The closed geometry between walls, the images' lambda reflected in the solve: the

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from sphfv.core.errors import ClosureError
 from sphfv.core.geometry import Closure
@@ -30,8 +31,27 @@ def full_sums(neighbours, counts, correction, residual):
     return out
 
 
+def lattice_graph(rng, side, reach=2.0, jitter=0.3):
+    """Half lists of the pairs within ``reach`` spacings on a jittered square lattice of
+    ``side``^2 nodes: a particle set's pair graph, whose Laplacian's condition number
+    grows like the node count."""
+    axis = np.arange(side, dtype=float)
+    points = np.stack(np.meshgrid(axis, axis, indexing="ij"), -1).reshape(-1, 2)
+    points += rng.uniform(-jitter, jitter, points.shape)
+    pairs = np.array(sorted(cKDTree(points).query_pairs(reach)))
+    n = points.shape[0]
+    counts = np.bincount(pairs[:, 0], minlength=n).astype(np.int32)
+    neighbours = np.zeros((n, counts.max()), np.int32)
+    fill = np.zeros(n, np.int64)
+    for i, j in pairs:
+        neighbours[i, fill[i]] = j
+        fill[i] += 1
+    return neighbours, counts
+
+
+@pytest.mark.parametrize("preconditioner", ["none", "multigrid"])
 @pytest.mark.parametrize("held", [0, 5])
-def test_conjugate_gradients_close_every_unheld_node_to_the_tolerance(held):
+def test_conjugate_gradients_close_every_unheld_node_to_the_tolerance(held, preconditioner):
     rng = np.random.default_rng(1)
     n = 200
     neighbours, counts = random_graph(rng, n, 4)
@@ -39,13 +59,68 @@ def test_conjugate_gradients_close_every_unheld_node_to_the_tolerance(held):
     residual -= residual.mean(axis=0)
     edge = np.zeros(n, np.bool_)
     edge[:held] = True
-    closure = Closure(2, 1e-13, 5000)
+    closure = Closure(2, 1e-13, 5000, preconditioner)
     correction = closure.solve(residual, 1.0, neighbours, counts, np.arange(n), n,
                                np.arange(n), edge)
     sums = full_sums(neighbours, counts, correction, residual)
     assert np.abs(sums[~edge]).max() <= 1e-13
     assert np.all(correction[edge] == 0.0)
     assert closure.iterations > 0
+
+
+def test_multigrid_iterations_do_not_grow_with_the_particle_count_where_plain_cg_does():
+    rng = np.random.default_rng(5)
+    taken = {}
+    for side in (24, 48):
+        neighbours, counts = lattice_graph(rng, side)
+        n = side * side
+        residual = rng.normal(size=(n, 2))
+        residual -= residual.mean(axis=0)
+        edge = np.zeros(n, np.bool_)
+        edge[:side] = True  # one row held: a free edge
+        for preconditioner in ("none", "multigrid"):
+            closure = Closure(2, 1e-13, 20000, preconditioner)
+            correction = closure.solve(residual, 1.0, neighbours, counts, np.arange(n), n,
+                                       np.arange(n), edge)
+            assert np.abs(full_sums(neighbours, counts, correction, residual)[~edge]).max() \
+                <= 1e-13
+            taken[side, preconditioner] = closure.iterations
+    # Plain CG's iterations grow like the side (the square root of the count);
+    # multigrid's stay where they are, a small fraction of plain CG's.
+    assert taken[48, "none"] >= 1.6 * taken[24, "none"], taken
+    assert taken[48, "multigrid"] <= 1.5 * taken[24, "multigrid"], taken
+    assert taken[48, "multigrid"] <= taken[48, "none"] / 5, taken
+
+
+def test_the_multigrid_hierarchy_is_kept_for_the_same_particles_and_rebuilt_for_others():
+    rng = np.random.default_rng(6)
+    neighbours, counts = lattice_graph(rng, 20)
+    n = 400
+    closure = Closure(2, 1e-13, 5000, "multigrid")
+    ids = rng.permutation(n)
+    residuals = rng.normal(size=(3, n, 2))
+    residuals -= residuals.mean(axis=1, keepdims=True)
+    for residual in residuals[:2]:
+        closure.solve(residual, 1.0, neighbours, counts, np.arange(n), n, ids,
+                      np.zeros(n, np.bool_))
+    assert closure.multigrid.setups == 1
+    first = closure.most_iterations
+    # The same particles and pairs in another order: the kept hierarchy, through the
+    # ids, preconditions as well as before.
+    before = closure.iterations
+    order = rng.permutation(n)
+    place = np.argsort(order)
+    closure.solve(residuals[2][order], 1.0, place[neighbours[order]], counts[order],
+                  np.arange(n), n, ids[order], np.zeros(n, np.bool_))
+    assert closure.multigrid.setups == 1
+    assert 0 < closure.iterations - before <= first + 2
+    residual = residuals[2]
+    # A particle replaced by a new one: built again.
+    other = ids.copy()
+    other[0] = n
+    closure.solve(residual, 1.0, neighbours, counts, np.arange(n), n, other,
+                  np.zeros(n, np.bool_))
+    assert closure.multigrid.setups == 2
 
 
 def test_the_correction_is_the_least_norm_antisymmetric_one():

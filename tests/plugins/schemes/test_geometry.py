@@ -144,6 +144,35 @@ def test_closed_geometry_conserves_mass_momentum_energy_and_volume(tmp_path, dim
     assert np.all(np.abs(changes) <= 1e-12), changes
 
 
+@pytest.mark.parametrize("periodic", [True, False])
+def test_closed_geometry_preconditioned_by_multigrid_runs_as_the_plain_solve(tmp_path,
+                                                                            periodic):
+    """Both solves stop at the same residual tolerance (1e-13 of the largest area sum):
+    the runs agree to far below the scheme's error, and conserve to round-off."""
+    positions, volumes = perturbed_lattice(24, 2, np.random.default_rng(8), amplitude=0.3)
+    x, y = positions[:, 0], positions[:, 1]
+    primitives = {"rho": 1.0 + 0.3 * np.sin(2 * np.pi * x), "p": 1.0 + 0.2 * np.cos(2 * np.pi * y),
+                  "vx": 0.4 * np.sin(2 * np.pi * y), "vy": 0.3 * np.cos(2 * np.pi * x)}
+    runs = {}
+    for preconditioner in ("none", "multigrid"):
+        settings = config(tmp_path, periodic, 2)
+        settings["scheme"]["closure_preconditioner"] = preconditioner
+        simulation = Simulation.from_particles(settings, positions, volumes, primitives)
+        before = extensive_totals(simulation.state)
+        simulation.run()
+        if periodic:
+            assert np.all(np.abs(relative_changes(before, extensive_totals(simulation.state)))
+                          <= 1e-12)
+        runs[preconditioner] = simulation
+    plain, multigrid = runs["none"], runs["multigrid"]
+    scale = np.abs(plain.state.conserved).max()
+    assert np.abs(multigrid.state.conserved - plain.state.conserved).max() <= 1e-11 * scale
+    # At 576 particles fewer iterations (measured 312 against 686 periodic, 280 against
+    # 487 free, over 24 solves); that they stay flat as the count grows is
+    # tests/core/test_geometry.py's.
+    assert multigrid.scheme.closure.iterations < plain.scheme.closure.iterations
+
+
 def test_closed_geometry_conserves_with_free_edges_at_rest(tmp_path):
     """With free edges the totals change only by the flux through the boundary faces,
     which vanishes while the particles there are at rest at a uniform pressure: a
