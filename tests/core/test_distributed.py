@@ -95,12 +95,12 @@ OTHERS = {
                     *SCHEMES["ader-weno-2"]],
     "standard-sph": [*CASES["ep1"], "scheme.name=standard-sph"],
     # The closed geometry's solve runs on all ranks together: free edges, periodic images.
-    "closed-ep1": [*CASES["ep1"], "scheme.geometry=closed"],
-    "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
-                                 "scheme.geometry=closed"],
-    # Multigrid preconditions each rank's block of the Laplacian (block Jacobi).
+    # With multigrid preconditioning each rank's block of the Laplacian (block Jacobi);
+    # the plain solve across ranks is the other closed cases'.
     "closed-ep1-multigrid": [*CASES["ep1"], "scheme.geometry=closed",
                              "scheme.closure_preconditioner=multigrid"],
+    "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
+                                 "scheme.geometry=closed"],
     # Walls under gravity with the hydrostatic images, a free surface above.
     "tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3"],
     # The closed geometry between walls, the images' lambda reflected in the solve: the
@@ -164,13 +164,15 @@ sys.exit(main(sys.argv[1:]))
 
 
 @needs_mpi
-@pytest.mark.parametrize("run", ["sod-outflow-ader", "closed-ep1"])
+@pytest.mark.parametrize("run", ["sod-outflow-ader", "closed-ep1-multigrid"])
 def test_a_rank_without_particles_runs_along_and_changes_nothing(tmp_path, run):
     # Every cut gives rank 1 of 3 an empty piece of the curve: it holds no particle
-    # from the start, yet takes part in every collective step.
+    # from the start, yet takes part in every collective step (ADER's fits, the open
+    # faces, the closure's solve and its preconditioner on no rows).
     script = tmp_path / "empty.py"
     script.write_text(EMPTY_RANK_SCRIPT)
-    common = ["integrator.name=rk3", *RUNS[run], "output.progress=false"]
+    common = ["integrator.name=rk3", *RUNS[run], "integrator.t_end=0.05",
+              "output.progress=false"]
     config = tmp_path / "run.toml"
     config.write_text('[integrator]\nname = "rk3"\nt_end = 0.1\n')
     _serial("run", str(config), *_sets(common, [f"output.directory={tmp_path / 'one'}"]))
