@@ -249,8 +249,7 @@ class Decomposition:
                     self._recut(keys, "cost", self.computed / max(state.size, 1))
                 self.computed, self.measured = 0.0, 0
         else:
-            owners = np.searchsorted(self.cuts, keys, side="right")
-            counts = self.ranks.total(np.bincount(owners, minlength=size))
+            counts = self._counts(keys, self.cuts)
             if counts.max() > self.imbalance * counts.mean():
                 self._recut(keys, "count")
         self.migrations += 1
@@ -274,11 +273,15 @@ class Decomposition:
         return ParticleState(*(np.concatenate([part[k] for part in incoming])
                                for k in range(4)), state.time, state.step)
 
+    def _counts(self, keys: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+        """The particles each rank would own with ``cuts`` (collective)."""
+        owners = np.searchsorted(cuts, keys, side="right")
+        return self.ranks.total(np.bincount(owners, minlength=self.ranks.size))
+
     def _recut(self, keys: np.ndarray, by: str, weight: float = 1.0) -> None:
         cuts = self._cut(keys, weight)
         if by == "cost":
-            owners = np.searchsorted(cuts, keys, side="right")
-            counts = self.ranks.total(np.bincount(owners, minlength=self.ranks.size))
+            counts = self._counts(keys, cuts)
             if counts.min() < SMALLEST_COST_SHARE * counts.mean():
                 cuts, by = self._cut(keys), "count"
         self.cuts = cuts

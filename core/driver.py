@@ -83,7 +83,7 @@ def neighbourhood(state, boundary: Boundary, search: PairSearch, smoothing_lengt
     """Ghosts within ``margin`` (default: the kernel radius ``support * max h``) of the
     faces and the pairs within ``support * h_ij`` of ``state``'s particles, whose
     smoothing lengths are ``smoothing_length (N,)`` (a ghost has its source's)."""
-    radius = support * float(smoothing_length.max()) if state.size else 0.0
+    radius = support * float(smoothing_length.max(initial=0.0))
     particles = boundary.extend(state.positions, state.volumes, state.conserved,
                                 radius if margin is None else max(margin, radius))
     h = particles.of_locals(smoothing_length)

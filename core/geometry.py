@@ -244,8 +244,9 @@ STALE_HIERARCHY = 2.0
 def _v_cycle(levels, coarse_solver, b: np.ndarray, level: int = 0) -> np.ndarray:
     """One V-cycle from zero on ``b`` through the hierarchy's ``levels`` (pyamg's, each
     with its operator A, restriction R, prolongation P and Gauss-Seidel smoothers, a
-    forward sweep before and a backward one after: a symmetric cycle): pyamg's own cycle as a preconditioner also computes two residual norms
-    per cycle, a third of its cost here."""
+    forward sweep before and a backward one after: a symmetric cycle). pyamg's own
+    cycle as a preconditioner also computes two residual norms per cycle, a third of
+    its cost here."""
     here = levels[level]
     if len(levels) == 1:
         return coarse_solver(here.A, b)
@@ -396,7 +397,7 @@ class Closure:
             across.update(total=ranks.total, maximum=ranks.maximum)
         if self.multigrid is not None:
             across["precondition"] = self.multigrid.preconditioner(
-                offsets, columns[:used], ~edge[:n_local], ids[:n_local])
+                offsets, columns[:used], ~edge, ids)
         iterations, residual = self.compiled.conjugate_gradients(
             offsets, columns[:used], closure, ~edge, correction, limit, self.max_iterations,
             **across)

@@ -357,7 +357,8 @@ class PairSearch(_CellSearch):
         """``neighbours (n_local, cap + 1)`` int32 and ``counts (n_local,)`` int32: the
         pairs within ``support * h_ij``."""
         c = self.compiled
-        keys, ncell, ncells = self._keys(positions, support * float(smoothing_length.max(initial=0.0)))
+        reach = support * float(smoothing_length.max(initial=0.0))
+        keys, ncell, ncells = self._keys(positions, reach)
         local_start, local_order = c.counting_sort(keys[:n_local], ncell)
         ghost_start, ghost_order = c.counting_sort(keys[n_local:], ncell)
         return self._fill(n_local, lambda neighbours, counts: c.half_pairs(

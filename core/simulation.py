@@ -71,7 +71,8 @@ class Simulation:
     def _reach(self, state: ParticleState) -> float:
         """The scheme's interaction radius at ``state``: the kernel's support or the
         reconstruction's stencil, whichever reaches further."""
-        support = self.kernel.support * float(self.scheme.smoothing_length(state.volumes).max(initial=0.0))
+        largest = float(self.scheme.smoothing_length(state.volumes).max(initial=0.0))
+        support = self.kernel.support * largest
         reach = max(support, self.reconstruction.stencil_radius(state.volumes, state.dimension))
         return self.boundary.global_maximum(reach)
 

@@ -35,18 +35,32 @@ needs_mpi = pytest.mark.skipif(not _mpi_available() and not os.environ.get("CI")
                                       "'sphfv[mpi]'); CI installs them")
 
 
-def _launch(ranks: int, *arguments: str, check: bool = True) -> subprocess.CompletedProcess:
-    command = ["mpiexec", "-n", str(ranks), sys.executable, "-m", "sphfv.core.app.cli",
-               *arguments]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+def _mpiexec(ranks: int, *arguments: str, check: bool = True,
+             timeout: float = 600) -> subprocess.CompletedProcess:
+    """Python with ``arguments`` on ``ranks`` ranks; with ``check``, it must exit 0."""
+    command = ["mpiexec", "-n", str(ranks), sys.executable, *arguments]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
     if check and result.returncode != 0:
         raise AssertionError(f"{' '.join(command)} exited {result.returncode}:\n"
                              f"{result.stderr}")
     return result
 
 
+def _launch(ranks: int, *arguments: str, check: bool = True) -> subprocess.CompletedProcess:
+    return _mpiexec(ranks, "-m", "sphfv.core.app.cli", *arguments, check=check)
+
+
 def _serial(*arguments: str) -> None:
     assert main(list(arguments)) == 0
+
+
+def _script(tmp_path: Path, text: str, ranks: int, *arguments: str,
+            timeout: float = 300) -> str:
+    """The standard output of the Python script ``text`` run on ``ranks`` ranks with
+    ``arguments``, which must exit 0."""
+    script = tmp_path / "script.py"
+    script.write_text(text)
+    return _mpiexec(ranks, str(script), *arguments, timeout=timeout).stdout
 
 
 def _final(directory: Path) -> dict[str, np.ndarray]:
@@ -169,17 +183,13 @@ def test_a_rank_without_particles_runs_along_and_changes_nothing(tmp_path, run):
     # Every cut gives rank 1 of 3 an empty piece of the curve: it holds no particle
     # from the start, yet takes part in every collective step (ADER's fits, the open
     # faces, the closure's solve and its preconditioner on no rows).
-    script = tmp_path / "empty.py"
-    script.write_text(EMPTY_RANK_SCRIPT)
     common = ["integrator.name=rk3", *RUNS[run], "integrator.t_end=0.05",
               "output.progress=false"]
     config = tmp_path / "run.toml"
     config.write_text('[integrator]\nname = "rk3"\nt_end = 0.1\n')
     _serial("run", str(config), *_sets(common, [f"output.directory={tmp_path / 'one'}"]))
-    result = subprocess.run(["mpiexec", "-n", "3", sys.executable, str(script), "run",
-                             str(config), *_sets(common, [f"output.directory={tmp_path}/three"])],
-                            capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stderr
+    _script(tmp_path, EMPTY_RANK_SCRIPT, 3, "run", str(config),
+            *_sets(common, [f"output.directory={tmp_path}/three"]), timeout=600)
     one, three = _final(tmp_path / "one"), _final(tmp_path / "three")
     np.testing.assert_array_equal(three["id"], one["id"])
     assert three["attributes"]["step"] == one["attributes"]["step"] > 1
@@ -241,12 +251,7 @@ print(f"owned {int(np.all(owner == ranks.rank))}", flush=True)
 
 @needs_mpi
 def test_migration_keeps_every_particle_and_id_and_balances_the_counts(tmp_path):
-    script = tmp_path / "migrate.py"
-    script.write_text(MIGRATION_SCRIPT)
-    result = subprocess.run(["mpiexec", "-n", "3", sys.executable, str(script)],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stderr
-    output = result.stdout
+    output = _script(tmp_path, MIGRATION_SCRIPT, 3)
     assert "same ids 1" in output and "same data 1" in output, output
     # Cut to equal counts at the start (ranks held 500, 800 and 1100), re-cut when the
     # moves unbalance them beyond 1.05: within it, up to one particle of rounding.
@@ -255,7 +260,8 @@ def test_migration_keeps_every_particle_and_id_and_balances_the_counts(tmp_path)
     assert output.count("owned 1") == 3, output
 
 
-COST_SCRIPT = """
+# 1000 random particles per rank in the unit square, cut to equal counts.
+PIECES = """
 import numpy as np
 from sphfv.core.distributed import COST_WINDOW, Decomposition, world
 from sphfv.core.state import ParticleState
@@ -267,6 +273,9 @@ state = ParticleState(rng.random((n, 2)), np.full(n, 0.5), np.zeros((n, 1)),
                       np.arange(n) + n * ranks.rank)
 decomposition = Decomposition(ranks, np.zeros(2), np.ones(2), imbalance=1.1)
 state = decomposition.migrate(state)
+"""
+
+COST_SCRIPT = PIECES + """
 # Rank 0's particles cost three times the others' per step: each particle carries the
 # cost its rank reports for it.
 per_particle = 3e-6 if ranks.rank == 0 else 1e-6
@@ -283,30 +292,14 @@ if ranks.root:
 
 @needs_mpi
 def test_a_rank_that_computes_longer_gets_fewer_particles_at_the_next_cut(tmp_path):
-    script = tmp_path / "cost.py"
-    script.write_text(COST_SCRIPT)
-    result = subprocess.run(["mpiexec", "-n", "3", sys.executable, str(script)],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stderr
-    output = result.stdout
+    output = _script(tmp_path, COST_SCRIPT, 3)
     # Cut to equal counts, then, the costs measured 1.67 x their mean on rank 0,
     # re-cut to equal cost: within one particle's cost (3e-6 of a mean 1.67e-3).
     assert "cuts [(0, 'count'), (1, 'cost')]" in output, output
     assert float(re.search(r"imbalance (\S+)", output).group(1)) <= 1.0 + 2 * 3e-6 / 1.67e-3
 
 
-FIXED_COST_SCRIPT = """
-import numpy as np
-from sphfv.core.distributed import COST_WINDOW, Decomposition, world
-from sphfv.core.state import ParticleState
-
-ranks = world(required=True)
-rng = np.random.default_rng(ranks.rank)
-n = 1000
-state = ParticleState(rng.random((n, 2)), np.full(n, 0.5), np.zeros((n, 1)),
-                      np.arange(n) + n * ranks.rank)
-decomposition = Decomposition(ranks, np.zeros(2), np.ones(2), imbalance=1.1)
-state = decomposition.migrate(state)
+FIXED_COST_SCRIPT = PIECES + """
 smallest = n
 for window in range(12):
     # A step's time that does not depend on the count (a small run's fixed costs),
@@ -325,14 +318,10 @@ if ranks.root:
 def test_cost_cuts_on_fixed_costs_do_not_drift_a_rank_to_nothing(tmp_path):
     # Each cost cut gives rank 0 (3.3 / 3.9) of its count: 1000 x 0.846^k, below a
     # quarter of the mean after nine cuts; then the curve is cut to equal counts.
-    script = tmp_path / "fixed.py"
-    script.write_text(FIXED_COST_SCRIPT)
-    result = subprocess.run(["mpiexec", "-n", "3", sys.executable, str(script)],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stderr
-    cuts = re.search(r"cuts \[(.*)\]", result.stdout).group(1)
-    assert "'cost'" in cuts and "'count'" in cuts.split(",", 1)[1], result.stdout
-    assert int(re.search(r"smallest (\d+)", result.stdout).group(1)) >= 250, result.stdout
+    output = _script(tmp_path, FIXED_COST_SCRIPT, 3)
+    cuts = re.search(r"cuts \[(.*)\]", output).group(1)
+    assert "'cost'" in cuts and "'count'" in cuts.split(",", 1)[1], output
+    assert int(re.search(r"smallest (\d+)", output).group(1)) >= 250, output
 
 
 @needs_mpi
@@ -402,15 +391,10 @@ except OutputError as error:
 
 @needs_mpi
 def test_a_snapshot_rank_0_cannot_write_stops_every_rank_with_its_message(tmp_path):
-    script = tmp_path / "full_disk.py"
-    script.write_text(OUTPUT_FAILURE_SCRIPT)
-    result = subprocess.run(["mpiexec", "-n", "2", sys.executable, str(script),
-                             str(tmp_path / "out")], capture_output=True, text=True,
-                            timeout=300)
-    assert result.returncode == 0, result.stderr
+    output = _script(tmp_path, OUTPUT_FAILURE_SCRIPT, 2, str(tmp_path / "out"))
     for rank in (0, 1):
         assert f"rank {rank} stopped: snapshot_0001.h5: No space left on device" in \
-            result.stdout, result.stdout
+            output, output
 
 
 @needs_mpi
