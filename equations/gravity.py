@@ -25,6 +25,16 @@ def gravity_field():
                                  "dimension (length/time^2); default: none")
 
 
+def require_hydrostatic_balance(equation, key: str) -> None:
+    """Refuse ``key`` (a configuration setting, as the user writes it) with one line
+    unless ``equation`` has gravity and its hydrostatic balance (``hydrostatic``)."""
+    balance = getattr(equation, "hydrostatic", None)
+    if balance is None or not equation.has_source:
+        raise ConfigError(f"{key} needs an equation with gravity and its hydrostatic "
+                          f"balance (euler or tait with [equation] gravity); "
+                          f"'{equation.name}' has {'no gravity' if balance else 'none'}")
+
+
 def gravity_vector(parameters, dimension: int) -> np.ndarray:
     """``g`` padded to three components, after checking it has ``dimension`` (or none;
     also for a subclass whose ``Parameters`` declare no ``gravity``)."""

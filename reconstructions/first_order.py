@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..core.errors import ConfigError
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Columns, PairContext, Reconstruction
 from ..core.particles import ParticleKernels
+from ..equations.gravity import require_hydrostatic_balance
 
 OWN_CONSERVED = OWN_PRIMITIVE = 0  # bound per specialisation: FirstOrder.layout
 equation = None  # bound per specialisation
@@ -99,11 +99,7 @@ class Hydrostatic(FirstOrder):
         return self._particle_kernels
 
     def compiled_constants(self, equation, dimension):
-        if getattr(equation, "hydrostatic", None) is None or not equation.has_source:
-            raise ConfigError(f"[reconstruction] name = 'hydrostatic' needs an equation "
-                              f"with gravity and its hydrostatic balance (euler or tait "
-                              f"with [equation] gravity); '{equation.name}' has "
-                              f"{'no gravity' if getattr(equation, 'hydrostatic', None) else 'none'}")
+        require_hydrostatic_balance(equation, "[reconstruction] name = 'hydrostatic'")
         return super().compiled_constants(equation, dimension)
 
 

@@ -49,6 +49,7 @@ from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace
 from ...core.state import Derivatives, particle_spacing
+from ...equations.gravity import require_hydrostatic_balance
 from .vila_interactions import (EULERIAN, LAGRANGIAN, SHIFTED, cone_axes,
                                 divergence_pair, divergence_particle, geometry_pair,
                                 geometry_particle, moment_pair, moment_particle,
@@ -116,6 +117,12 @@ class Vila(ReconstructingScheme):
             "evolved", description="evolved: V_i by dV/dt (eq. 3); recomputed: V_i = 1 / "
                                    "sum_j W(r_ij, h_ij) from the particle set after every "
                                    "stage, V_i q_i carried over (positive by construction)")
+        wall_images: Literal["mirrored", "hydrostatic"] = Field(
+            "mirrored", description="the states of a wall's mirror images: mirrored, their "
+                                    "sources' reflected; hydrostatic, the liquid continued "
+                                    "beyond the wall in hydrostatic balance under the "
+                                    "equation's gravity (at rest, both sides of the wall "
+                                    "then meet in the same state)")
         # Below 1 the cubic spline's support 2h holds hardly a neighbour (below 0.5 none:
         # the state never changes); above 4 a particle has over 200 neighbours in 2D and
         # 2,000 in 3D (sigma = inf: one pair list of every particle).
@@ -145,6 +152,9 @@ class Vila(ReconstructingScheme):
         parameters = self.parameters
         self.closed = parameters.geometry == "closed"
         self.corrected = parameters.areas == "corrected"
+        self.hydrostatic_images = parameters.wall_images == "hydrostatic"
+        if self.hydrostatic_images:
+            self._refuse_hydrostatic_images(equation, reconstruction, boundary)
         domain = boundary.domain
         self.free_edges = domain is None or not all(domain.periodic)
         self.motion = {"lagrangian": LAGRANGIAN, "eulerian": EULERIAN,
@@ -181,6 +191,18 @@ class Vila(ReconstructingScheme):
         self._quality_pass = None
         self._volume_pass = None
 
+    @staticmethod
+    def _refuse_hydrostatic_images(equation, reconstruction, boundary):
+        key = "[scheme] wall_images = 'hydrostatic'"
+        require_hydrostatic_balance(equation, key)
+        if not boundary.mirrors:
+            raise ConfigError(f"{key} needs walls ([domain] boundary or faces = 'wall'); "
+                              f"the boundary '{boundary.name}' has no mirror images")
+        if reconstruction.name == "hydrostatic":
+            raise ConfigError(f"{key} with [reconstruction] name = 'hydrostatic': that "
+                              f"reconstruction continues its wall images itself; leave "
+                              f"wall_images = 'mirrored'")
+
     def _pair_pass(self, functions: dict, columns: Columns, accumulators: int,
                    **bound) -> PairPass:
         return PairPass(functions, columns, accumulators, bound=bound, equation=self.equation,
@@ -201,13 +223,14 @@ class Vila(ReconstructingScheme):
                           edge=1 if self.closed else 0,
                           renormalisation=d * d if self.corrected else 0,
                           reconstruction=states.columns(equation),
+                          image=2 * d if self.hydrostatic_images else 0,
                           shift=d if self.motion == SHIFTED else 0)
         cached = self._flux_passes[states] = self._pair_pass(
             {"pair": vila_pair, "particle": vila_particle}, columns, equation.nvar + 1 + d,
             TIME_WEIGHTS=time_weights, TIME_STRIDE=time_stride,
             HAS_SOURCE=equation.has_source, CONSISTENT=consistent,
             MATERIAL_EDGE=form == "free-surface", CLOSED=self.closed,
-            CORRECTED=self.corrected,
+            CORRECTED=self.corrected, HYDROSTATIC_IMAGES=self.hydrostatic_images,
             SECOND_DIFFERENCE=self.parameters.pair_flux == "third-order",
             equation=self._equation_ns, riemann=self._riemann_ns,
             reconstruction=states.compiled_namespace(equation, d, self._equation_ns))
@@ -254,12 +277,40 @@ class Vila(ReconstructingScheme):
         columns.block(fields, "volume")[:, 0] = ext.volumes
         column = columns.start("reconstruction")
         no_pairs = np.empty((0, 0), np.int64)
-        context = PairContext(ext.positions, ext.volumes, ext.conserved, h, n, ext.source,
+        conserved = (self._continued(ext, self._image_moves(ext, state.positions))
+                     if self.hydrostatic_images else ext.conserved)
+        context = PairContext(ext.positions, ext.volumes, conserved, h, n, ext.source,
                               no_pairs, np.empty(0, np.int64), self.equation,
                               self.particles.primitives, ext.mirror, ext)
         self.reconstruction.prepare(context, columns.block(fields, "reconstruction"))
         self._mirror(columns.block(fields, "reconstruction"), ext, self.reconstruction)
         return Reconstructed(ext, fields, column)
+
+    def _image_moves(self, ext, positions):
+        """Per extended particle ``(M, 2d)``: its displacement from its source along the
+        axes it is mirrored in, then ``1 - s`` of its mirror signs s (zero but for a
+        wall's images; ``continue_image``). Collective across MPI ranks."""
+        d = self.dimension
+        moves = np.zeros((ext.positions.shape[0], 2 * d))
+        sources = ext.of_locals(positions)
+        if ext.mirror is not None:
+            flipped = ext.mirror < 0.0
+            moves[:, :d] = np.where(flipped, ext.positions - sources, 0.0)
+            moves[:, d:] = 1.0 - ext.mirror
+        return moves
+
+    def _continued(self, ext, moves):
+        """The extended particles' conserved states ``(M, nvar)`` with each wall image's
+        its source's moved to where the image stands in hydrostatic balance: the liquid
+        continued beyond the wall, which the reconstruction's stencils read."""
+        images = ext.mirrored
+        if images.size == 0:
+            return ext.conserved
+        conserved = ext.conserved.copy()
+        primitive = self.particles.primitives(conserved[images])
+        moved = self.equation.hydrostatic_states(primitive, moves[images, :self.dimension])
+        conserved[images] = self.particles.conserved(moved)
+        return conserved
 
     def _mirror(self, rows, ext, states) -> None:
         """Reflect the rows (M, ·) of ``ext``'s mirror images (a wall's ghosts, copies
@@ -471,8 +522,13 @@ class Vila(ReconstructingScheme):
                 fluxes.block(fields, "shift")[:] = self._of_locals_mirrored(hood, shift)
             timings["geometry"] = clock() - searched
         geometry_done = clock()
+        conserved = ext.conserved
+        if self.hydrostatic_images:
+            moves = self._image_moves(ext, state.positions)
+            fluxes.block(fields, "image")[:] = moves
+            conserved = self._continued(ext, moves)
         if midpoints is None:
-            context = PairContext(ext.positions, ext.volumes, ext.conserved,
+            context = PairContext(ext.positions, ext.volumes, conserved,
                                   hood.smoothing_length, n, ext.source, hood.neighbours,
                                   hood.counts, self.equation, self.particles.primitives,
                                   ext.mirror, ext)

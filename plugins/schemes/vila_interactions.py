@@ -31,6 +31,9 @@ TIME_STRIDE = 0
 # Bound per specialisation: subtract from each pair flux 1/6 of the second difference
 # of the flux function along the pair (docs/theory.md, "Third-order pair fluxes").
 SECOND_DIFFERENCE = False
+# Bound per specialisation: wall images continue the liquid in hydrostatic balance
+# (``[scheme] wall_images = "hydrostatic"``; docs/theory.md, "Hydrostatic balance").
+HYDROSTATIC_IMAGES = False
 
 # Free edges of the closed geometry: a particle is on one when one of the cones of
 # half-angle 45 degrees around the directions of {-1, 0, 1}^d (2 in 1D, 8 in 2D, 26 in
@@ -55,6 +58,9 @@ def cone_axes(dimension: int) -> np.ndarray:
 # else 0), the midpoint states' data and the shifting velocity (d); the smoothing
 # length of the kernel sums; the vector field of the divergence.
 VOLUME = CORRECTION = EDGE = RECONSTRUCTION = SHIFT = SMOOTHING_LENGTH = VELOCITY = 0
+# Bound per specialisation: the first column of a particle's wall-image move (the
+# displacement from its source, d, then 1 - its mirror signs, d; zero off walls).
+IMAGE = 0
 # Bound per specialisation: the first column of the renormalisation matrices B_i (d x d,
 # row-major) of the corrected areas, and whether the flux pass reads them (the other
 # passes always do: B_i = I gives the kernel areas).
@@ -96,6 +102,20 @@ def _particle_speed(fields, i, q, w, direction, motion, params, scratch):
     return speed
 
 
+@njit(cache=True, inline="always")
+def continue_image(fields, j, normal, distance, params, q, w, scratch):
+    """Particle j's state ``(q, w)`` at ``r_j + distance * normal``, as its row gave it,
+    moved there in hydrostatic balance from where its source sees it. A wall image's
+    row is its source's mirrored, so it gives the liquid's state at the reflected point
+    ``R x``; the move is ``x - R x = (r_j - r_source) + (1 - s) (distance normal)``
+    with s the image's mirror signs (zero for every other particle)."""
+    d = normal.shape[0]
+    for a in range(d):
+        scratch[a] = fields[j, IMAGE + a] + fields[j, IMAGE + d + a] * distance * normal[a]
+    equation.hydrostatic(w, scratch[:d], 1.0, params)
+    equation.prim2cons(w, params, q)
+
+
 @njit(cache=True)
 def second_difference(fields, column, i, j, direction, frame, motion, params,
                       q_minus, w_minus, q_plus, w_plus, scratch, out):
@@ -112,6 +132,8 @@ def second_difference(fields, column, i, j, direction, frame, motion, params,
     speed_i = _particle_speed(fields, i, q_minus, w_minus, direction, motion, params, scratch)
     _moving_flux(q_minus, w_minus, direction, speed_i, params, scratch, 1.0, out)
     reconstruction.midpoint_state(fields, column, j, direction, 0.0, params, q_plus, w_plus)
+    if HYDROSTATIC_IMAGES:
+        continue_image(fields, j, direction, 0.0, params, q_plus, w_plus, scratch)
     speed_j = _particle_speed(fields, j, q_plus, w_plus, direction, motion, params, scratch)
     _moving_flux(q_plus, w_plus, direction, speed_j, params, scratch, 1.0, out)
     for v in range(nvar):
@@ -158,6 +180,9 @@ def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minu
                                       q_minus, w_minus)
         reconstruction.midpoint_state(fields, column, j, normal, -0.5 * r, params,
                                       q_plus, w_plus)
+        if HYDROSTATIC_IMAGES:
+            continue_image(fields, j, normal, -0.5 * r, params, q_plus, w_plus,
+                           scratch_plus)
         # The interface moves with the mean of the two particles' velocities w: the
         # reconstructed fluid velocities (eq. 9), plus the shifting velocities.
         frame = 0.0

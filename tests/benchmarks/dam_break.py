@@ -5,6 +5,8 @@
     python tests/benchmarks/dam_break.py --dx 0.05 0.025 0.0125 --plot docs/figures/dam_break.png
     python tests/benchmarks/dam_break.py --dx 0.05 --form conservative --max-steps 5000
     python tests/benchmarks/dam_break.py --dx 0.025 --scheme "MLS-WENO M = 2 + ADER" --c0 20
+    python tests/benchmarks/dam_break.py --dx 0.05 0.025 \
+        --scheme "MLS-WENO M = 2 + ADER, hydrostatic walls"
 
 For each scheme and dx, runs the case to T = t sqrt(2 g / a) = 3, records the surge
 front Z = x / a after every step, and prints Z at the measured points of
@@ -27,6 +29,9 @@ SCHEMES = {
                           "integrator": {"name": "rk3"}},
     "MLS-WENO M = 2 + ADER": {"reconstruction": {"name": "mls-weno", "order": 2},
                               "integrator": {"name": "ader"}},
+    "MLS-WENO M = 2 + ADER, hydrostatic walls": {
+        "reconstruction": {"name": "mls-weno", "order": 2}, "integrator": {"name": "ader"},
+        "scheme": {"wall_images": "hydrostatic"}},
 }
 
 
@@ -41,7 +46,7 @@ def run(scheme: str, dx: float, output: str, form: str | None = None,
     for section, values in SCHEMES[scheme].items():
         config.setdefault(section, {}).update(values)
     if form is not None:
-        config["scheme"] = {"form": form}
+        config.setdefault("scheme", {})["form"] = form
     if max_steps is not None:
         config["integrator"]["max_steps"] = max_steps
     if c0 is not None:
@@ -97,8 +102,9 @@ def main() -> None:
             curves.append((f"{scheme}, dx = a/{WIDTH / dx:.0f}", result["T"], result["Z"]))
             reached = measured[:, 0] <= result["T"][-1]
             fronts = np.interp(measured[:, 0], result["T"], result["Z"])
-            worst = float(np.max(np.abs(fronts / measured[:, 1] - 1.0)[reached],
-                                 initial=np.nan))
+            # np.max's initial would take part in the maximum: NaN is only for no points.
+            differences = np.abs(fronts / measured[:, 1] - 1.0)[reached]
+            worst = float(differences.max()) if differences.size else float("nan")
             cost = result["wall"] / (result["particles"] * result["steps"]) * 1e6
             print(f"| {scheme} | {dx / WIDTH:g} | {result['particles']:,} | "
                   + " | ".join(f"{z:.3f}" if inside else "-"

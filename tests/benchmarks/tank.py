@@ -6,6 +6,8 @@ tank".
     python tests/benchmarks/tank.py --dx 0.05 0.025
     python tests/benchmarks/tank.py --form free-surface --scheme "MLS-WENO M=2 + RK3"
     python tests/benchmarks/tank.py --form free-surface --geometry closed
+    python tests/benchmarks/tank.py --form free-surface --wall-images hydrostatic \
+        --scheme "MLS-WENO M=2 + RK3" "MLS-WENO M=2 + ADER"
 
 Tait, c0 = 10 sqrt(g H), H = 1, g = 1, walls at the sides and the bottom, free surface,
 t = 10 sqrt(H / g) (the case's defaults but for the scheme's form and reconstruction,
@@ -38,13 +40,15 @@ SCHEMES = {
 FORMS = ("consistent", "conservative", "free-surface")
 
 
-def tank(scheme: str, form: str, dx: float, t_end: float = 10.0, geometry: str = "kernel"):
+def tank(scheme: str, form: str, dx: float, t_end: float = 10.0, geometry: str = "kernel",
+         wall_images: str = "mirrored"):
     from sphfv import Simulation
     from sphfv.core.errors import SphfvError
 
     with tempfile.TemporaryDirectory() as output:
         raw = {"case": {"name": "hydrostatic-tank", "dx": dx},
-               "scheme": {"name": "vila", "form": form, "geometry": geometry},
+               "scheme": {"name": "vila", "form": form, "geometry": geometry,
+                          "wall_images": wall_images},
                **{key: dict(value) for key, value in SCHEMES[scheme].items()},
                "output": {"directory": output, "every": 0, "progress": False}}
         raw["integrator"]["t_end"] = t_end
@@ -72,17 +76,22 @@ def main() -> None:
     parser.add_argument("--scheme", nargs="+", default=list(SCHEMES), choices=SCHEMES)
     parser.add_argument("--geometry", default="kernel", choices=("kernel", "closed"),
                         help="closed: with form = free-surface only")
+    parser.add_argument("--wall-images", default="mirrored", choices=("mirrored", "hydrostatic"),
+                        help="[scheme] wall_images (hydrostatic: not with the hydrostatic "
+                             "reconstruction)")
     args = parser.parse_args()
     for scheme in args.scheme:  # compiled outside the timing
         for form in args.form:
-            tank(scheme, form, 0.1, t_end=0.05, geometry=args.geometry)
+            tank(scheme, form, 0.1, t_end=0.05, geometry=args.geometry,
+                 wall_images=args.wall_images)
     print(f"{'scheme':20} {'form':13} {'dx':>6} {'|v|max':>8} {'|p-ph|max':>9} "
           f"{'top - y0':>9} {'min y/dx':>8} {'dM/M':>8} {'steps':>6} {'wall s':>7} "
           f"{'us/p/step':>9}")
     for dx in args.dx:
         for scheme in args.scheme:
             for form in args.form:
-                result = tank(scheme, form, dx, geometry=args.geometry)
+                result = tank(scheme, form, dx, geometry=args.geometry,
+                              wall_images=args.wall_images)
                 if isinstance(result, str):
                     print(f"{scheme:20} {form:13} {dx:6.3f} {result}", flush=True)
                     continue
