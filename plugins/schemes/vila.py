@@ -117,6 +117,10 @@ class Vila(ReconstructingScheme):
             "evolved", description="evolved: V_i by dV/dt (eq. 3); recomputed: V_i = 1 / "
                                    "sum_j W(r_ij, h_ij) from the particle set after every "
                                    "stage, V_i q_i carried over (positive by construction)")
+        viscosity: float = Field(0.0, ge=0.0, description="dynamic viscosity mu of a "
+                                 "laminar viscous stress mu laplacian(v) between the "
+                                 "particles (mass/(length time)); 0: inviscid; fluid "
+                                 "equations only (euler, tait)")
         wall_images: Literal["mirrored", "hydrostatic"] = Field(
             "mirrored", description="the states of a wall's mirror images: mirrored, their "
                                     "sources' reflected; hydrostatic, the liquid continued "
@@ -153,6 +157,11 @@ class Vila(ReconstructingScheme):
         self.closed = parameters.geometry == "closed"
         self.corrected = parameters.areas == "corrected"
         self.hydrostatic_images = parameters.wall_images == "hydrostatic"
+        self.viscous = parameters.viscosity > 0.0
+        if self.viscous and equation.fluid_layout is None:
+            raise ConfigError(f"[scheme] viscosity = {parameters.viscosity:g} needs a fluid "
+                              f"equation (euler or tait: density, momentum and perhaps "
+                              f"energy); '{equation.name}' has other variables")
         if self.hydrostatic_images:
             self._refuse_hydrostatic_images(equation, reconstruction, boundary)
         domain = boundary.domain
@@ -231,6 +240,8 @@ class Vila(ReconstructingScheme):
             HAS_SOURCE=equation.has_source, CONSISTENT=consistent,
             MATERIAL_EDGE=form == "free-surface", CLOSED=self.closed,
             CORRECTED=self.corrected, HYDROSTATIC_IMAGES=self.hydrostatic_images,
+            VISCOUS=self.viscous,
+            ENERGY=d + 1 if equation.fluid_layout == "density-momentum-energy" else -1,
             SECOND_DIFFERENCE=self.parameters.pair_flux == "third-order",
             equation=self._equation_ns, riemann=self._riemann_ns,
             reconstruction=states.compiled_namespace(equation, d, self._equation_ns))
@@ -540,8 +551,8 @@ class Vila(ReconstructingScheme):
         dpositions = np.empty((n, d))
         dvolumes = np.empty(n)
         dextensive = np.empty((n, self.equation.nvar))
-        speed = fluxes.run(hood, fields, (float(self.motion),), self.params,
-                           state.conserved, dpositions, dvolumes, dextensive)
+        speed = fluxes.run(hood, fields, (float(self.motion), self.parameters.viscosity),
+                           self.params, state.conserved, dpositions, dvolumes, dextensive)
         done = clock()
         timings.update({"search": searched - start, "reconstruction": reconstructed - geometry_done,
                         "fluxes": done - reconstructed})

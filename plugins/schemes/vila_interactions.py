@@ -34,6 +34,11 @@ SECOND_DIFFERENCE = False
 # Bound per specialisation: wall images continue the liquid in hydrostatic balance
 # (``[scheme] wall_images = "hydrostatic"``; docs/theory.md, "Hydrostatic balance").
 HYDROSTATIC_IMAGES = False
+# Bound per specialisation: a laminar viscous stress between the particles' velocities
+# (``[scheme] viscosity``, its value settings[1]) and the row of the total energy that
+# takes its work (-1: none); docs/theory.md, "Viscosity".
+VISCOUS = False
+ENERGY = -1
 
 # Free edges of the closed geometry: a particle is on one when one of the cones of
 # half-angle 45 degrees around the directions of {-1, 0, 1}^d (2 in 1D, 8 in 2D, 26 in
@@ -116,6 +121,31 @@ def continue_image(fields, j, normal, distance, params, q, w, scratch):
     equation.prim2cons(w, params, q)
 
 
+@njit(cache=True, inline="always")
+def viscous_flux(fields, column, i, j, normal, r, viscosity, params, q_minus, w_minus,
+                 q_plus, w_plus, scratch_minus, scratch_plus, flux):
+    """Add to the pair flux ``flux`` (per unit area, from i to j) the viscous stress of
+    the particles' velocities, ``-mu (v_j - v_i) / r`` in the momentum rows and its work
+    ``-mu (v_j - v_i) . (v_i + v_j) / 2 / r`` in the energy row: the pairwise
+    Laplacian of Brookshaw and Morris et al. (J. Comput. Phys. 136, 1997) in the pair's
+    area. Returns the pair's viscous signal speed ``4 mu / (rho r)``, which keeps the
+    step within the explicit diffusion limit (docs/theory.md, "Viscosity")."""
+    d = normal.shape[0]
+    reconstruction.midpoint_state(fields, column, i, normal, 0.0, params, q_minus, w_minus)
+    reconstruction.midpoint_state(fields, column, j, normal, 0.0, params, q_plus, w_plus)
+    equation.velocity(q_minus, w_minus, params, scratch_minus)
+    equation.velocity(q_plus, w_plus, params, scratch_plus)
+    factor = viscosity / r
+    work = 0.0
+    for a in range(d):
+        jump = scratch_plus[a] - scratch_minus[a]
+        flux[1 + a] -= factor * jump
+        work += jump * 0.5 * (scratch_minus[a] + scratch_plus[a])
+    if ENERGY >= 0:
+        flux[ENERGY] -= factor * work
+    return 4.0 * factor / min(w_minus[0], w_plus[0])
+
+
 @njit(cache=True)
 def second_difference(fields, column, i, j, direction, frame, motion, params,
                       q_minus, w_minus, q_plus, w_plus, scratch, out):
@@ -195,6 +225,10 @@ def vila_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_minu
         s = riemann.numerical_flux(q_minus, w_minus, q_plus, w_plus, direction, frame,
                                    params, scratch_minus, scratch_plus, flux)
         speed = max(speed, s)
+        if VISCOUS:
+            speed = max(speed, viscous_flux(fields, column, i, j, normal, r, settings[1],
+                                            params, q_minus, w_minus, q_plus, w_plus,
+                                            scratch_minus, scratch_plus, flux))
         # Written, not accumulated, at the first time node: with one node (all but
         # ADER) the pair is then as cheap as without the quadrature.
         factor_i = TIME_WEIGHTS[k] * weight_i
