@@ -25,6 +25,12 @@ def gravity_field():
                                  "dimension (length/time^2); default: none")
 
 
+@njit(cache=True)
+def no_hydrostatic_balance(w, normal, distance, params):
+    """What a compiled loop binds for ``hydrostatic`` where the equation has none (the
+    loop's constants then never call it): ``w`` unchanged."""
+
+
 def require_hydrostatic_balance(equation, key: str) -> None:
     """Refuse ``key`` (a configuration setting, as the user writes it) with one line
     unless ``equation`` has gravity and its hydrostatic balance (``hydrostatic``)."""

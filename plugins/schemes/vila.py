@@ -49,7 +49,7 @@ from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace
 from ...core.state import Derivatives, particle_spacing
-from ...equations.gravity import require_hydrostatic_balance
+from ...equations.gravity import no_hydrostatic_balance, require_hydrostatic_balance
 from .vila_interactions import (EULERIAN, LAGRANGIAN, SHIFTED, cone_axes,
                                 divergence_pair, divergence_particle, geometry_pair,
                                 geometry_particle, moment_pair, moment_particle,
@@ -244,6 +244,9 @@ class Vila(ReconstructingScheme):
             ENERGY=d + 1 if equation.fluid_layout == "density-momentum-energy" else -1,
             SECOND_DIFFERENCE=self.parameters.pair_flux == "third-order",
             equation=self._equation_ns, riemann=self._riemann_ns,
+            balance=namespace("balance", {"hydrostatic": equation.hydrostatic
+                                          if self.hydrostatic_images
+                                          else no_hydrostatic_balance}),
             reconstruction=states.compiled_namespace(equation, d, self._equation_ns))
         return cached
 

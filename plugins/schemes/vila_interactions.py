@@ -14,6 +14,9 @@ import numpy as np
 from numba import njit
 
 equation = riemann = reconstruction = kernel = None  # bound per specialisation
+# Bound per specialisation: ``hydrostatic`` of the equation with hydrostatic wall
+# images, else a placeholder (equations without a hydrostatic balance lack it).
+balance = None
 HAS_SOURCE = False  # bound per specialisation: the equation has a source term
 CONSISTENT = True  # bound per specialisation: the form of the scheme (chi = 1)
 CLOSED = False  # bound per specialisation: the closed geometry's corrected areas
@@ -117,7 +120,7 @@ def continue_image(fields, j, normal, distance, params, q, w, scratch):
     d = normal.shape[0]
     for a in range(d):
         scratch[a] = fields[j, IMAGE + a] + fields[j, IMAGE + d + a] * distance * normal[a]
-    equation.hydrostatic(w, scratch[:d], 1.0, params)
+    balance.hydrostatic(w, scratch[:d], 1.0, params)
     equation.prim2cons(w, params, q)
 
 
