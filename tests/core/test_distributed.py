@@ -115,10 +115,15 @@ OTHERS = {
                              "scheme.closure_preconditioner=multigrid"],
     "closed-ep1-periodic-ader": [*CASES["ep1-periodic"], *SCHEMES["ader-weno-2"],
                                  "scheme.geometry=closed"],
-    # Walls under gravity with the hydrostatic images, a free surface above.
-    "tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3"],
+    # Walls under gravity, a free surface above: MLS-WENO's stencils and the ADER
+    # predictor's states across the walls' hydrostatic images (their sources' positions
+    # from the ranks that hold them).
+    "tank-hydrostatic-images": ["case.name=hydrostatic-tank", "case.dx=0.1",
+                                "integrator.t_end=0.1", "scheme.wall_images=hydrostatic",
+                                *SCHEMES["ader-weno-2"]],
     # The closed geometry between walls, the images' lambda reflected in the solve: the
-    # corners' images of images and the halo's images (the free-surface form as well).
+    # corners' images of images and the halo's images (the free-surface form as well),
+    # with the hydrostatic reconstruction's images.
     "closed-tank": ["case.name=hydrostatic-tank", "case.dx=0.1", "integrator.t_end=0.3",
                     "scheme.geometry=closed"],
     # Open faces: particles enter and leave on whichever rank holds the face's layer.
