@@ -536,12 +536,14 @@ class Vila(ReconstructingScheme):
                 fluxes.block(fields, "shift")[:] = self._of_locals_mirrored(hood, shift)
             timings["geometry"] = clock() - searched
         geometry_done = clock()
-        conserved = ext.conserved
+        moves = None
         if self.hydrostatic_images:
             moves = self._image_moves(ext, state.positions)
             fluxes.block(fields, "image")[:] = moves
-            conserved = self._continued(ext, moves)
         if midpoints is None:
+            # Supplied midpoint states (ADER's) were reconstructed from continued images
+            # already (``reconstruct``).
+            conserved = ext.conserved if moves is None else self._continued(ext, moves)
             context = PairContext(ext.positions, ext.volumes, conserved,
                                   hood.smoothing_length, n, ext.source, hood.neighbours,
                                   hood.counts, self.equation, self.particles.primitives,
