@@ -62,12 +62,14 @@ def test_a_shear_wave_decays_at_the_viscous_rate_as_the_spacing_falls(tmp_path):
 
 
 def viscous_rate(tmp_path, pair_flux):
-    """d(V q)/dt with viscosity less d(V q)/dt without it, at one state of a smooth 1D
-    periodic gas (MLS-WENO M = 2)."""
+    """d(V q)/dt with viscosity 0.02 less d(V q)/dt with 0.01, at one state of a smooth
+    1D periodic gas (MLS-WENO M = 2): the stress of viscosity 0.01, since the rate is
+    affine in the viscosity, and one compiled pair loop per pair flux (each costs about
+    20 s to compile) instead of two."""
     count = 32
     positions = ((np.arange(count) + 0.5) / count)[:, None]
     rates = []
-    for viscosity in (0.01, 0.0):
+    for viscosity in (0.02, 0.01):
         config = {"equation": {"name": "euler"}, "riemann": {"name": "hllc"},
                   "scheme": {"viscosity": viscosity, "pair_flux": pair_flux},
                   "reconstruction": {"name": "mls-weno", "order": 2},
@@ -96,18 +98,18 @@ CHANNEL_FORCE = 0.8  # g along x; the steady centre-line speed g H^2 / (8 nu) is
 CHANNEL_TIME = 0.5
 
 
-def channel(tmp_path, rows, walls, integrator="rk3", max_steps=None):
-    """The channel at t = 0.5 from rest: positions and velocities. Euler with HLLC (its
-    shear needs no Riemann dissipation along the rows) and a low sound speed (c = 1.7,
-    Mach 0.2 at the centre line): the acoustic dissipation of the diagonal pairs'
-    first-order Riemann problems grows with it."""
+def channel(tmp_path, rows, walls, integrator="rk3", run=True):
+    """The channel at t = 0.5 from rest: positions and velocities (or, with
+    ``run=False``, the simulation at rest). Euler with HLLC (its shear needs no Riemann
+    dissipation along the rows) and a low sound speed (c = 1.7, Mach 0.2 at the centre
+    line): the acoustic dissipation of the diagonal pairs' first-order Riemann problems
+    grows with it."""
     positions, volumes, length = channel_lattice(rows)
     config = {"equation": {"name": "euler", "gravity": [CHANNEL_FORCE, 0.0]},
               "riemann": {"name": "hllc"},
               "scheme": {"viscosity": CHANNEL_VISCOSITY},
               "reconstruction": {"name": "first-order"},
-              "integrator": {"name": integrator, "t_end": CHANNEL_TIME,
-                             "max_steps": max_steps},
+              "integrator": {"name": integrator, "t_end": CHANNEL_TIME},
               "domain": {"lower": [0.0, 0.0], "upper": [length, 1.0],
                          "periodic": [True, False],
                          "faces": {"y_lower": walls, "y_upper": walls}},
@@ -115,14 +117,16 @@ def channel(tmp_path, rows, walls, integrator="rk3", max_steps=None):
                          "progress": False}}
     simulation = Simulation.from_particles(config, positions, volumes,
                                            {"rho": 1.0, "vx": 0.0, "vy": 0.0, "p": 2.0})
+    if not run:
+        return simulation
     state = simulation.run()
-    return state.positions, state.conserved[:, 1:3] / state.conserved[:, :1], state.time
+    return state.positions, state.conserved[:, 1:3] / state.conserved[:, :1]
 
 
 def test_no_slip_walls_give_the_start_up_of_poiseuille_flow_as_the_spacing_falls(tmp_path):
     errors = []
     for rows in (16, 32):
-        positions, velocity, _ = channel(tmp_path, rows, "no-slip")
+        positions, velocity = channel(tmp_path, rows, "no-slip")
         exact = start_up(positions[:, 1], CHANNEL_TIME, CHANNEL_FORCE, CHANNEL_VISCOSITY)
         errors.append(np.abs(velocity[:, 0] - exact).mean() / np.abs(exact).mean())
     # Measured: 4.7 % at 16 rows, 2.7 % at 32, most of it in the rows within a kernel
@@ -132,7 +136,7 @@ def test_no_slip_walls_give_the_start_up_of_poiseuille_flow_as_the_spacing_falls
 
 
 def test_slip_walls_exert_no_friction_on_the_channel(tmp_path):
-    _, velocity, _ = channel(tmp_path, 16, "wall")
+    _, velocity = channel(tmp_path, 16, "wall")
     assert np.abs(velocity[:, 0] - CHANNEL_FORCE * CHANNEL_TIME).max() < 1e-12
     assert np.abs(velocity[:, 1]).max() < 1e-12
 
@@ -142,9 +146,26 @@ def test_aders_step_keeps_within_the_viscous_diffusion_limit(tmp_path):
     # the viscous speed 4 nu / r = 6.4 exceeds the sound speed 1.7, so both integrators'
     # first steps are the diffusion limit's. Without it ADER's step was 3.7 times
     # longer, and the channel blew up at 64 rows.
-    *_, ader = channel(tmp_path, 16, "no-slip", "ader", max_steps=1)
-    *_, rk3 = channel(tmp_path, 16, "no-slip", "rk3", max_steps=1)
+    ader, rk3 = (first_step(tmp_path, integrator) for integrator in ("ader", "rk3"))
     assert abs(ader / rk3 - 1.0) < 1e-12
+
+
+class Chosen(Exception):
+    """Carries the step an integrator chose, before it takes it."""
+
+
+def first_step(tmp_path, integrator):
+    """The first step the integrator chooses in the 16-row no-slip channel. It stops the
+    step there: ADER's predictor and update would cost half a minute to compile and are
+    not what is tested."""
+    simulation = channel(tmp_path, 16, "no-slip", integrator, run=False)
+
+    def choose(state, speed):
+        raise Chosen(simulation._choose_dt(state, speed))
+
+    with pytest.raises(Chosen) as chosen:
+        simulation.integrator.step(simulation.state, simulation.scheme, choose)
+    return chosen.value.args[0]
 
 
 @pytest.mark.parametrize("case, scheme, expected", [
