@@ -24,9 +24,13 @@ if "PYTEST_XDIST_WORKER" in os.environ:
 # own), are handed out before all others, which keep xdist's order. A file missing from
 # the list, or a list out of date, changes the order only, never what runs.
 HEAVIEST_FIRST = (
+    "core/test_distributed.py",              # 550 (ranks beside the other worker), 190 warm
     "timesteppers/test_ader.py",             # 300
     "plugins/schemes/test_geometry.py",      # 210
+    "plugins/schemes/test_high_order_pairs.py",  # 205
     "plugins/cases/test_mhd.py",             # 190
+    "equations/test_gravity.py",             # 170
+    "plugins/schemes/test_viscosity.py",     # 165
     "reconstructions/test_mls_weno.py",      # 145
     "core/test_cache.py",                    # 100 (subprocesses on empty caches)
     "plugins/test_riemann.py",               # 95
