@@ -64,8 +64,8 @@ def test_a_shear_wave_decays_at_the_viscous_rate_as_the_spacing_falls(tmp_path):
 def viscous_rate(tmp_path, pair_flux):
     """d(V q)/dt with viscosity 0.02 less d(V q)/dt with 0.01, at one state of a smooth
     1D periodic gas (MLS-WENO M = 2): the stress of viscosity 0.01, since the rate is
-    affine in the viscosity, and one compiled pair loop per pair flux (each costs about
-    20 s to compile) instead of two."""
+    affine in the viscosity, with one compiled pair loop per pair flux instead of two
+    (compilation is most of the test's time)."""
     count = 32
     positions = ((np.arange(count) + 0.5) / count)[:, None]
     rates = []
@@ -156,8 +156,8 @@ class Chosen(Exception):
 
 def first_step(tmp_path, integrator):
     """The first step the integrator chooses in the 16-row no-slip channel. It stops the
-    step there: ADER's predictor and update would cost half a minute to compile and are
-    not what is tested."""
+    step there: compiling ADER's predictor and update is most of a run's time here, and
+    they are not what is tested."""
     simulation = channel(tmp_path, 16, "no-slip", integrator, run=False)
 
     def choose(state, speed):
