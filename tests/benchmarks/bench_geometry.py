@@ -27,7 +27,7 @@ CONFIGURATIONS = (("kernel", "lagrangian", "none"), ("closed", "lagrangian", "no
 
 
 def simulation(count: float, geometry: str, motion: str, preconditioner: str, args,
-               output: str):
+               output: str, steps: int | None = None):
     from sphfv import Simulation
 
     reconstruction = ({"name": "first-order"} if args.order == 0
@@ -36,7 +36,7 @@ def simulation(count: float, geometry: str, motion: str, preconditioner: str, ar
               "scheme": {"geometry": geometry, "motion": motion,
                          "closure_preconditioner": preconditioner},
               "reconstruction": reconstruction,
-              "integrator": {"name": args.integrator, "max_steps": args.steps},
+              "integrator": {"name": args.integrator, "max_steps": steps or args.steps},
               "output": {"directory": output, "every": 0, "progress": False}}
     return Simulation.from_config(config)
 
@@ -47,8 +47,8 @@ def timed(count, geometry, motion, preconditioner, args, output):
     evaluations = [0]
     rhs = run.scheme.rhs
 
-    def recorded(state):
-        derivatives = rhs(state)
+    def recorded(state, *midpoints):
+        derivatives = rhs(state, *midpoints)
         evaluations[0] += 1
         for key, value in derivatives.timings.items():
             phases[key] = phases.get(key, 0.0) + value
@@ -79,8 +79,7 @@ def main() -> None:
         for size in args.sizes:
             count = float(size)
             for key in CONFIGURATIONS:  # compile every specialisation first
-                simulation(count, *key, args, output).scheme.rhs(
-                    simulation(count, *key, args, output).state)
+                simulation(count, *key, args, output, steps=1).run()
             best: dict = {}
             for _ in range(args.rounds):
                 for key in CONFIGURATIONS:
