@@ -87,7 +87,10 @@ class Hydrostatic(FirstOrder):
         equation = context.equation
         layout = self.layout(equation)
         primitive = layout.block(out, "own_primitive")
-        displacement = context.positions[images] - sources[images]
+        # Along its mirrored axes only: along a periodic axis an image is the same
+        # liquid one period away, not liquid continued beyond a wall.
+        displacement = np.where(context.mirror[images] < 0.0,
+                                context.positions[images] - sources[images], 0.0)
         primitive[images] = equation.hydrostatic_states(primitive[images], displacement)
         layout.block(out, "own_conserved")[images] = self._kernels(equation).conserved(
             primitive[images])
