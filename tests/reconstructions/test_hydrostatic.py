@@ -79,7 +79,8 @@ def test_wall_images_across_the_periodic_seam_move_only_along_their_mirrored_axi
     # exp(g_x L / c0^2) = 1.005, at particles that a shift of the lattice along x changes.
     positions, conserved = channel_run(tmp_path, 0.0)
     shifted_positions, shifted_conserved = channel_run(tmp_path, 0.5)
-    offset = (shifted_positions[:, 0] - positions[:, 0] - 0.5 + 0.5) % 1.0 - 0.5
+    # The x offset less half a period, wrapped into [-1/2, 1/2).
+    offset = (shifted_positions[:, 0] - positions[:, 0]) % 1.0 - 0.5
     assert np.abs(offset).max() < 1e-12
     assert np.abs(shifted_positions[:, 1] - positions[:, 1]).max() < 1e-12
     assert np.abs(shifted_conserved - conserved).max() < 1e-12 * np.abs(conserved).max()
