@@ -41,6 +41,16 @@ def require_hydrostatic_balance(equation, key: str) -> None:
                           f"'{equation.name}' has {'no gravity' if balance else 'none'}")
 
 
+def wall_image_displacement(positions: np.ndarray, sources: np.ndarray,
+                            mirror: np.ndarray) -> np.ndarray:
+    """``(G, d)``: how far a wall image at ``positions (G, d)`` stands from its source at
+    ``sources (G, d)`` along the axes it is mirrored in (``mirror (G, d)`` signs, -1 on
+    those), zero along the others. The liquid beyond a wall is continued in hydrostatic
+    balance by this displacement; along a periodic axis an image is the same liquid a
+    period away, not liquid continued beyond a wall."""
+    return np.where(mirror < 0.0, positions - sources, 0.0)
+
+
 def gravity_vector(parameters, dimension: int) -> np.ndarray:
     """``g`` padded to three components, after checking it has ``dimension`` (or none;
     also for a subclass whose ``Parameters`` declare no ``gravity``)."""

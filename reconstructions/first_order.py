@@ -11,7 +11,7 @@ from numba import njit
 from ..core.hookspecs import hookimpl
 from ..core.interfaces import Columns, PairContext, Reconstruction
 from ..core.particles import ParticleKernels
-from ..equations.gravity import require_hydrostatic_balance
+from ..equations.gravity import require_hydrostatic_balance, wall_image_displacement
 
 OWN_CONSERVED = OWN_PRIMITIVE = 0  # bound per specialisation: FirstOrder.layout
 equation = None  # bound per specialisation
@@ -87,10 +87,8 @@ class Hydrostatic(FirstOrder):
         equation = context.equation
         layout = self.layout(equation)
         primitive = layout.block(out, "own_primitive")
-        # Along its mirrored axes only: along a periodic axis an image is the same
-        # liquid one period away, not liquid continued beyond a wall.
-        displacement = np.where(context.mirror[images] < 0.0,
-                                context.positions[images] - sources[images], 0.0)
+        displacement = wall_image_displacement(context.positions[images], sources[images],
+                                               context.mirror[images])
         primitive[images] = equation.hydrostatic_states(primitive[images], displacement)
         layout.block(out, "own_conserved")[images] = self._kernels(equation).conserved(
             primitive[images])

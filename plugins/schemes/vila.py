@@ -50,7 +50,8 @@ from ...core.neighbours import PairSearch
 from ...core.particles import ParticleKernels
 from ...core.specialise import namespace
 from ...core.state import Derivatives, particle_spacing
-from ...equations.gravity import no_hydrostatic_balance, require_hydrostatic_balance
+from ...equations.gravity import (no_hydrostatic_balance, require_hydrostatic_balance,
+                                  wall_image_displacement)
 from .vila_interactions import (EULERIAN, LAGRANGIAN, SHIFTED, cone_axes,
                                 divergence_pair, divergence_particle, geometry_pair,
                                 geometry_particle, moment_pair, moment_particle,
@@ -316,8 +317,7 @@ class Vila(ReconstructingScheme):
         moves = np.zeros((ext.positions.shape[0], 2 * d))
         sources = ext.of_locals(positions)
         if ext.mirror is not None:
-            flipped = ext.mirror < 0.0
-            moves[:, :d] = np.where(flipped, ext.positions - sources, 0.0)
+            moves[:, :d] = wall_image_displacement(ext.positions, sources, ext.mirror)
             moves[:, d:] = 1.0 - ext.mirror
         return moves
 

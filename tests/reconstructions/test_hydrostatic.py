@@ -14,6 +14,7 @@ import pytest
 
 from sphfv import Simulation
 from sphfv.core.errors import ConfigError
+from sphfv.core.testing import perturbed_lattice
 
 
 def tank(tmp_path, reconstruction, form):
@@ -53,10 +54,9 @@ def channel_run(tmp_path, shift):
     """Tait between walls at y = 0 and 1, periodic in x, gravity with a component along
     x, a state that depends on y only; the lattice moved by ``shift`` along x (mod 1).
     The final state in the order of the start's particles."""
-    count = 10
-    grid = (np.arange(count) + 0.5) / count
-    x, y = np.meshgrid(grid, grid, indexing="ij")
-    positions = np.column_stack([(x.ravel() + shift) % 1.0, y.ravel()])
+    positions, volumes = perturbed_lattice(10, 2, np.random.default_rng(0), amplitude=0.0,
+                                           volume_spread=0.0)
+    positions[:, 0] = (positions[:, 0] + shift) % 1.0
     config = {"equation": {"name": "tait", "c0": 10.0, "gravity": [0.5, -1.0]},
               "reconstruction": {"name": "hydrostatic"},
               "integrator": {"name": "rk3", "t_end": 1.0, "max_steps": 10},
@@ -65,7 +65,7 @@ def channel_run(tmp_path, shift):
               "output": {"directory": str(tmp_path / f"{shift}"), "every": 0,
                          "progress": False}}
     simulation = Simulation.from_particles(
-        config, positions, np.full(count * count, 1.0 / count ** 2),
+        config, positions, volumes,
         {"rho": 1.0 + 0.01 * (1.0 - positions[:, 1]), "vx": 0.0, "vy": 0.0})
     state = simulation.run()
     order = np.argsort(state.ids)
