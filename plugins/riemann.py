@@ -27,9 +27,27 @@ def frame_speeds(q_minus, w_minus, q_plus, w_plus, normal, frame_speed, params):
     """Davis's bounds (Toro eq. 10.48) in the frame of the interface: ``(slow, fast)``,
     the slowest and fastest of both states' wave speeds along the unit ``normal``
     minus ``frame_speed`` (velocity units)."""
-    slow_minus, fast_minus = equation.wave_speeds(q_minus, w_minus, normal, params)
-    slow_plus, fast_plus = equation.wave_speeds(q_plus, w_plus, normal, params)
-    return min(slow_minus, slow_plus) - frame_speed, max(fast_minus, fast_plus) - frame_speed
+    # One call site for both states (see both_fluxes).
+    slow = fast = 0.0
+    for side in range(2):
+        side_slow, side_fast = equation.wave_speeds(q_minus if side == 0 else q_plus,
+                                                    w_minus if side == 0 else w_plus,
+                                                    normal, params)
+        slow = side_slow if side == 0 else min(slow, side_slow)
+        fast = side_fast if side == 0 else max(fast, side_fast)
+    return slow - frame_speed, fast - frame_speed
+
+
+@njit(cache=True)
+def both_fluxes(q_minus, w_minus, q_plus, w_plus, normal, params, scratch_minus,
+                scratch_plus):
+    """``F(q-).n`` into ``scratch_minus`` and ``F(q+).n`` into ``scratch_plus``, from
+    one call site of the equation's flux: numba inlines a function's whole tree at
+    every call site, and compile time grows with the sites (docs/performance.md,
+    "Design measurements")."""
+    for side in range(2):
+        equation.flux(q_minus if side == 0 else q_plus, w_minus if side == 0 else w_plus,
+                      normal, params, scratch_minus if side == 0 else scratch_plus)
 
 
 @njit(cache=True)
@@ -48,8 +66,7 @@ def rusanov_flux(q_minus, w_minus, q_plus, w_plus, normal, frame_speed, params,
     # max |s - w.n| over the four speeds: with slow <= fast it is at the fastest or
     # at the slowest of them.
     speed = max(fast, -slow)
-    equation.flux(q_minus, w_minus, normal, params, scratch_minus)
-    equation.flux(q_plus, w_plus, normal, params, scratch_plus)
+    both_fluxes(q_minus, w_minus, q_plus, w_plus, normal, params, scratch_minus, scratch_plus)
     for v in range(out.shape[0]):
         out[v] = 0.5 * (scratch_minus[v] + scratch_plus[v] - (frame_speed + speed) * q_plus[v]
                         - (frame_speed - speed) * q_minus[v])
@@ -69,8 +86,7 @@ def hll_flux(q_minus, w_minus, q_plus, w_plus, normal, frame_speed, params,
     fan sampled on the ray ``x/t = w`` (docs/theory.md). Returns ``max(s+, -s-)``.
     """
     slow, fast = frame_speeds(q_minus, w_minus, q_plus, w_plus, normal, frame_speed, params)
-    equation.flux(q_minus, w_minus, normal, params, scratch_minus)
-    equation.flux(q_plus, w_plus, normal, params, scratch_plus)
+    both_fluxes(q_minus, w_minus, q_plus, w_plus, normal, params, scratch_minus, scratch_plus)
     # G.n = a H(q-).n + b H(q+).n + c (q+ - q-) in each of the three cases.
     if slow >= 0.0:
         a, b, c = 1.0, 0.0, 0.0
@@ -116,8 +132,7 @@ def hllc_flux(q_minus, w_minus, q_plus, w_plus, normal, frame_speed, params,
         for v in range(out.shape[0]):
             out[v] = math.nan
         return speed
-    equation.flux(q_minus, w_minus, normal, params, scratch_minus)
-    equation.flux(q_plus, w_plus, normal, params, scratch_plus)
+    both_fluxes(q_minus, w_minus, q_plus, w_plus, normal, params, scratch_minus, scratch_plus)
     if slow >= 0.0:
         star_side(q_minus, scratch_minus, 0.0, 0.0, 0.0, 0.0, normal, frame_speed, out)
         return speed

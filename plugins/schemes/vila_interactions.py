@@ -140,10 +140,14 @@ def viscous_flux(fields, column, i, j, normal, r, viscosity, params, q_minus, w_
     across a no-slip wall has its velocity reversed (docs/theory.md, "No-slip walls");
     i is a local particle, never an image."""
     d = normal.shape[0]
-    reconstruction.midpoint_state(fields, column, i, normal, 0.0, params, q_minus, w_minus)
-    reconstruction.midpoint_state(fields, column, j, normal, 0.0, params, q_plus, w_plus)
-    equation.velocity(q_minus, w_minus, params, scratch_minus)
-    equation.velocity(q_plus, w_plus, params, scratch_plus)
+    # One call site per function for both particles, as in second_difference.
+    for side in range(2):
+        particle = np.uint64(i) if side == 0 else j
+        q = q_minus if side == 0 else q_plus
+        w = w_minus if side == 0 else w_plus
+        velocity = scratch_minus if side == 0 else scratch_plus
+        reconstruction.midpoint_state(fields, column, particle, normal, 0.0, params, q, w)
+        equation.velocity(q, w, params, velocity)
     if NO_SLIP_WALLS:
         for a in range(d):
             scratch_plus[a] *= fields[j, NO_SLIP + a]
@@ -168,16 +172,26 @@ def second_difference(fields, column, i, j, direction, frame, motion, params,
     nvar = out.shape[0]
     for v in range(nvar):
         out[v] = 0.0
-    _moving_flux(q_minus, w_minus, direction, frame, params, scratch, -1.0, out)
-    _moving_flux(q_plus, w_plus, direction, frame, params, scratch, -1.0, out)
-    reconstruction.midpoint_state(fields, column, i, direction, 0.0, params, q_minus, w_minus)
-    speed_i = _particle_speed(fields, i, q_minus, w_minus, direction, motion, params, scratch)
-    _moving_flux(q_minus, w_minus, direction, speed_i, params, scratch, 1.0, out)
-    reconstruction.midpoint_state(fields, column, j, direction, 0.0, params, q_plus, w_plus)
-    if HYDROSTATIC_IMAGES:
-        continue_image(fields, j, direction, 0.0, params, q_plus, w_plus, scratch)
-    speed_j = _particle_speed(fields, j, q_plus, w_plus, direction, motion, params, scratch)
-    _moving_flux(q_plus, w_plus, direction, speed_j, params, scratch, 1.0, out)
+    # One call site per function for both particles: numba inlines a function's whole
+    # tree at every call site, and compile time grows with the sites (docs/
+    # performance.md, "Design measurements").
+    for side in range(2):
+        _moving_flux(q_minus if side == 0 else q_plus, w_minus if side == 0 else w_plus,
+                     direction, frame, params, scratch, -1.0, out)
+    speed_i = speed_j = 0.0
+    for side in range(2):
+        particle = np.uint64(i) if side == 0 else j
+        q = q_minus if side == 0 else q_plus
+        w = w_minus if side == 0 else w_plus
+        reconstruction.midpoint_state(fields, column, particle, direction, 0.0, params, q, w)
+        if HYDROSTATIC_IMAGES and side == 1:
+            continue_image(fields, j, direction, 0.0, params, q, w, scratch)
+        speed = _particle_speed(fields, particle, q, w, direction, motion, params, scratch)
+        _moving_flux(q, w, direction, speed, params, scratch, 1.0, out)
+        if side == 0:
+            speed_i = speed
+        else:
+            speed_j = speed
     for v in range(nvar):
         out[v] /= 6.0
     return (speed_i + speed_j - 2.0 * frame) / 6.0
