@@ -139,19 +139,24 @@ OTHERS = {
                          'domain.faces={ x_lower = "outflow", x_upper = "outflow" }',
                          *SCHEMES["ader-weno-2"]],
 }
-RUNS = {**{f"{case}-{scheme}": [*CASES[case], *SCHEMES[scheme]]
-           for case in CASES for scheme in SCHEMES}, **OTHERS}
+ACCEPTANCE = {f"{case}-{scheme}": [*CASES[case], *SCHEMES[scheme]]
+              for case in CASES for scheme in SCHEMES}
+RUNS = {**ACCEPTANCE, **OTHERS}
 
 
 @needs_mpi
 @pytest.mark.parametrize("run", RUNS)
 def test_one_two_and_three_ranks_end_in_the_same_state(tmp_path, run):
+    # The acceptance matrix of issue 17 on 1, 2 and 3 ranks; the runs beyond it on 1
+    # and 3 (a middle rank with a neighbour on either side; two ranks, each the other's
+    # neighbour on both sides of a periodic box, are the matrix's): each launch costs
+    # the suite a few seconds of both cores.
     common = ["integrator.name=rk3", *RUNS[run], "output.progress=false"]
     config = tmp_path / "run.toml"
     config.write_text('[integrator]\nname = "rk3"\nt_end = 0.1\n')
     _serial("run", str(config), *_sets(common, [f"output.directory={tmp_path / 'r1'}"]))
     one = _final(tmp_path / "r1")
-    for ranks in (2, 3):
+    for ranks in (2, 3) if run in ACCEPTANCE else (3,):
         _launch(ranks, "run", str(config),
                 *_sets(common, [f"output.directory={tmp_path / f'r{ranks}'}"]))
         many = _final(tmp_path / f"r{ranks}")
