@@ -44,7 +44,7 @@ def both_fluxes(q_minus, w_minus, q_plus, w_plus, normal, params, scratch_minus,
     """``F(q-).n`` into ``scratch_minus`` and ``F(q+).n`` into ``scratch_plus``, from
     one call site of the equation's flux: numba inlines a function's whole tree at
     every call site, and compile time grows with the sites (docs/performance.md,
-    "Design measurements")."""
+    "What made the loops fast")."""
     for side in range(2):
         equation.flux(q_minus if side == 0 else q_plus, w_minus if side == 0 else w_plus,
                       normal, params, scratch_minus if side == 0 else scratch_plus)

@@ -174,7 +174,7 @@ def second_difference(fields, column, i, j, direction, frame, motion, params,
         out[v] = 0.0
     # One call site per function for both particles: numba inlines a function's whole
     # tree at every call site, and compile time grows with the sites (docs/
-    # performance.md, "Design measurements").
+    # performance.md, "What made the loops fast").
     for side in range(2):
         _moving_flux(q_minus if side == 0 else q_plus, w_minus if side == 0 else w_plus,
                      direction, frame, params, scratch, -1.0, out)
