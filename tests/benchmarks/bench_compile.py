@@ -7,8 +7,8 @@ For each configuration (the weakly compressible vortex at dx = 0.25 with a schem
 reconstruction and integrator, below) one step runs in a fresh process with an empty
 ``SPHFV_CACHE_DIR`` and the loops compiled serial (``SPHFV_PARALLEL=0``, as the test
 suite compiles them), so that every compiled function of the run is compiled. Prints
-each configuration's CPU seconds from composition to the end of the step (imports not
-counted), the fastest of ``--rounds`` rounds that alternate over the configurations
+each configuration's CPU seconds from composition to the end of the step (the
+package's import not counted; the plugin modules composition imports are), the fastest of ``--rounds`` rounds that alternate over the configurations
 (this guest's speed varies for minutes at a time), and their sum.
 """
 
