@@ -95,8 +95,11 @@ class Vila(ReconstructingScheme):
         shifting: float = Field(2.0, gt=0.0, description="shifted motion: w_i = v_i - shifting "
                                 "h_i |v_i| grad C_i")
         shifting_repulsion: float = Field(0.2, ge=0.0, description="shifted motion: R of "
-                                          "Lind et al.'s close-pair term, grad C_i = sum_j V_j "
+                                          "Lind et al.'s close-pair term, grad C_i = sum_j V_i "
                                           "(1 + R (W_ij / W(dp_i))^4) grad W_ij, dp_i = V_i^(1/d)")
+        shifting_limit: float = Field(0.1, gt=0.0, description="shifted motion: the "
+                                      "shifting speed |w_i - v_i| is at most this fraction "
+                                      "of the fluid speed |v_i|")
         free_surface: float = Field(0.9, gt=0.0, lt=1.0, description="shifted motion: no "
                                     "shifting where the kernel sum C_i is below this (a "
                                     "support truncated by a free edge)")
@@ -398,7 +401,7 @@ class Vila(ReconstructingScheme):
         self._geometry_pass.block(fields, "renormalisation")[:] = (
             self.renormalisation(hood) if renormalisation is None else renormalisation)
         settings = (self.kappa, self.parameters.shifting, self.parameters.free_surface,
-                    self.parameters.shifting_repulsion)
+                    self.parameters.shifting_repulsion, self.parameters.shifting_limit)
         closure, area, shift = np.empty((n, d)), np.empty(n), np.empty((n, d + 1))
         self._geometry_pass.run(hood, fields, settings, self.params, hood.particles.conserved,
                                 closure, area, shift)

@@ -348,9 +348,9 @@ def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_
                   q_plus, w_plus, scratch_minus, scratch_plus, flux, vector, out_i, out_j):
     """The (renormalised) kernel areas' sums per unit volume: ``sum_j V_j (B_i + B_j)
     grad_i W_ij`` (d), ``sum_j V_j |(B_i + B_j) grad_i W_ij|``, the kernel sum ``sum_j V_j W_ij`` and the shifting
-    gradient ``sum_j V_j (1 + R (W_ij / W(dp_i))^4) grad_i W_ij`` (d), ``dp_i = V_i^(1/d)``
+    gradient ``sum_j V_i (1 + R (W_ij / W(dp_i))^4) grad_i W_ij`` (d), ``dp_i = V_i^(1/d)``
     (fields: volume, smoothing length, B; settings: kappa, shifting coefficient, the
-    kernel sum below which shifting is off, R)."""
+    kernel sum below which shifting is off, R, the largest |w_i - v_i| / |v_i|)."""
     d = normal.shape[0]
     volume_i = fields[i, VOLUME]
     volume_j = fields[j, VOLUME]
@@ -364,8 +364,8 @@ def geometry_pair(fields, settings, params, i, j, normal, r, grad_w, q_minus, w_
         magnitude += along * along
         out_i[a] = volume_j * grad_w * along
         out_j[a] = -volume_i * grad_w * along
-        out_i[d + 2 + a] = repulsion_i * volume_j * grad_w * normal[a]
-        out_j[d + 2 + a] = -repulsion_j * volume_i * grad_w * normal[a]
+        out_i[d + 2 + a] = repulsion_i * volume_i * grad_w * normal[a]
+        out_j[d + 2 + a] = -repulsion_j * volume_j * grad_w * normal[a]
     magnitude = np.sqrt(magnitude)
     out_i[d] = volume_j * grad_w * magnitude
     out_j[d] = volume_i * grad_w * magnitude
@@ -406,10 +406,17 @@ def geometry_particle(conserved, fields, settings, params, i, accumulated, q, w,
                      + fields[i, VOLUME] * settings[0] * kernel.shape(0.0) / h ** d)
     # Shifting (Lind et al. 2012, as a velocity): w_i - v_i = -beta h_i |v_i| grad C_i,
     # off where the kernel support is truncated (a free edge), where it would push the
-    # edge particles out.
+    # edge particles out. At most a fraction of |v_i|: behind a strong shock |grad C_i|
+    # is of order 1/h, and an unbounded shift carried particles away from their mass.
     factor = 0.0
     if concentration >= settings[2]:
         factor = -settings[1] * h * np.sqrt(magnitude)
+    gradient = 0.0
+    for a in range(d):
+        gradient += accumulated[d + 2 + a] * accumulated[d + 2 + a]
+    gradient = np.sqrt(gradient)
+    if settings[1] * h * gradient > settings[4]:
+        factor *= settings[4] / (settings[1] * h * gradient)
     for a in range(d):
         shift[i, a] = factor * accumulated[d + 2 + a]
     empty = 0.0

@@ -59,7 +59,9 @@ Options: ``--dx`` (default: the case's, 0.02, 120^2 = 14,400 particles), ``--t-e
 (default: the case's, 0.7), ``--only I [I ...]`` (indices of the configurations above),
 ``--cfl`` (default: the configuration's, 0.4), ``--volume evolved|recomputed`` (the
 ``[scheme]`` key of every configuration, default evolved), ``--time-step element|particle``
-(``[integrator] time_step`` of the ADER configurations, default ADER's, element).
+(``[integrator] time_step`` of the ADER configurations, default ADER's, element),
+``--areas kernel|corrected`` and ``--pair-flux midpoint|third-order`` (the ``[scheme]``
+keys of the MLS-WENO configurations; the third-order flux is refused with first order).
 
 Threads: on a machine whose cores are busy with other work, run with
 ``NUMBA_NUM_THREADS=1``. The closed geometry's conjugate gradients open about seven
@@ -147,9 +149,12 @@ def blast_radius(positions: np.ndarray, volumes: np.ndarray, density: np.ndarray
 
 def config_dict(configuration: Configuration, dx: float | None, t_end: float | None,
                 cfl: float | None, directory: str, volume: str = "evolved",
-                case_name: str = "sedov", time_step: str | None = None) -> dict:
+                case_name: str = "sedov", time_step: str | None = None,
+                areas: str = "kernel", pair_flux: str = "midpoint") -> dict:
     scheme = {"name": "vila", "geometry": configuration.geometry,
               "motion": configuration.motion, "volume": volume}
+    if configuration.order is not None:
+        scheme |= {"areas": areas, "pair_flux": pair_flux}
     if configuration.form is not None:
         scheme["form"] = configuration.form
     reconstruction = {"name": configuration.reconstruction}
@@ -177,7 +182,8 @@ def run(configuration: Configuration, arguments) -> dict:
         try:
             simulation = Simulation.from_config(config_dict(
                 configuration, arguments.dx, arguments.t_end, arguments.cfl, output,
-                arguments.volume, arguments.case, arguments.time_step))
+                arguments.volume, arguments.case, arguments.time_step, arguments.areas,
+                arguments.pair_flux))
             initial = simulation.state.volumes @ simulation.state.conserved
             particles = simulation.state.size
             state = simulation.run()
@@ -220,6 +226,11 @@ def main() -> None:
     parser.add_argument("--time-step", choices=("element", "particle"), default=None,
                         help="[integrator] time_step of the ADER configurations "
                              "(default: ADER's, element)")
+    parser.add_argument("--areas", choices=("kernel", "corrected"), default="kernel",
+                        help="[scheme] areas of the MLS-WENO configurations")
+    parser.add_argument("--pair-flux", choices=("midpoint", "third-order"),
+                        default="midpoint",
+                        help="[scheme] pair_flux of the MLS-WENO configurations")
     arguments = parser.parse_args()
     indices = arguments.only if arguments.only is not None else range(len(CONFIGURATIONS))
     for i in indices:
@@ -245,7 +256,8 @@ def main() -> None:
     calibration = blast_radius(lattice.state.positions, lattice.state.volumes,
                                exact_density, rho0, dx)
     print(f"{arguments.case}, dx = {dx:g}, t = {t_end:g}, {lattice.state.size} particles, "
-          f"cfl = {lattice.config.integrator.cfl:g}: shock radius R = {exact_radius:.4f}",
+          f"cfl = {lattice.config.integrator.cfl:g}: shock radius R = {exact_radius:.4f}; "
+          f"MLS-WENO with areas = {arguments.areas}, pair flux = {arguments.pair_flux}",
           flush=True)
     print(f"the measure on the reference at the initial lattice: R_mid = "
           f"{calibration.mid:.4f} ({(calibration.mid - exact_radius) / exact_radius:+.2%}), "

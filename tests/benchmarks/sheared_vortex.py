@@ -31,7 +31,8 @@ the centre have turned 1.8 revolutions more than those at r = 2. Each resolution
 
 Options: ``--reconstruction first-order`` or ``mls-weno --order M``; ``--integrator``
 ``ader`` (the default) or ``rk3``, and ADER's ``--flux-average``; ``--geometry``, ``--motion``, ``--volume``,
-``--areas`` and ``--pair-flux``, the ``[scheme]`` keys of ``vila`` (``form`` is left to its default); ``--cfl`` (default:
+``--areas``, ``--pair-flux`` and ``--shifting-repulsion``, the ``[scheme]`` keys of ``vila``
+(``form`` is left to its default); ``--cfl`` (default:
 the configuration's, 0.4).
 """
 
@@ -76,7 +77,8 @@ def run(count: int, arguments) -> dict:
             "reconstruction": reconstruction, "integrator": integrator,
             "scheme": {"name": "vila", "geometry": arguments.geometry,
                        "motion": arguments.motion, "volume": arguments.volume,
-                       "areas": arguments.areas, "pair_flux": arguments.pair_flux},
+                       "areas": arguments.areas, "pair_flux": arguments.pair_flux,
+                       "shifting_repulsion": arguments.shifting_repulsion},
             "output": {"directory": output, "every": 0, "progress": False}})
         initial = simulation.state.volumes @ simulation.state.conserved
         state = simulation.run()
@@ -112,6 +114,8 @@ def main() -> None:
                              "or the Gauss average of the fluxes in time")
     parser.add_argument("--areas", choices=("kernel", "corrected"), default="kernel")
     parser.add_argument("--pair-flux", choices=("midpoint", "third-order"), default="midpoint")
+    parser.add_argument("--shifting-repulsion", type=float, default=0.2,
+                        help="[scheme] shifting_repulsion (R of the close-pair term)")
     parser.add_argument("--t-end", type=float, default=10.0)
     parser.add_argument("--cfl", type=float, default=None)
     arguments = parser.parse_args()
@@ -125,7 +129,8 @@ def main() -> None:
     print(f"isentropic-vortex, t = {arguments.t_end:g}: {reconstruction}, "
           f"{integrator}, vila geometry = {arguments.geometry}, "
           f"motion = {arguments.motion}, volume = {arguments.volume}, areas = "
-          f"{arguments.areas}, pair flux = {arguments.pair_flux}", flush=True)
+          f"{arguments.areas}, pair flux = {arguments.pair_flux}, shifting repulsion = "
+          f"{arguments.shifting_repulsion:g}", flush=True)
     header = (f"{'n':>5} {'particles':>9} {'steps':>6} {'wall s':>8} {'L1(rho)':>10} "
               f"{'O(L1)':>6} {'L2(rho)':>10} {'O(L2)':>6} {'dM/M':>9} {'dE/E':>9} "
               f"{'nn min':>7} {'nn mean':>7} {'nn max':>7}")

@@ -79,6 +79,32 @@ def test_closed_geometry_keeps_a_uniform_state_uniform_for_a_thousand_steps(
         assert abs(state.volumes.sum() / start.volumes.sum() - 1.0) <= 1e-12
 
 
+@pytest.mark.parametrize("limit", [0.1, 0.3])
+def test_shifting_speed_is_at_most_its_limit_fraction_of_the_fluid_speed(tmp_path, limit):
+    """Lind et al.'s shifting velocity -beta h |v| grad C grows with |grad C|; on a
+    lattice jittered by 0.3 spacings some particles reach the limit, none pass it, and
+    the direction stays -grad C's."""
+    positions, volumes = lattice(2, 5)
+    shifts = {}
+    for shifting_limit in (limit, 1e6):
+        case = config(tmp_path, True, 2, motion="shifted")
+        case["scheme"]["shifting_limit"] = shifting_limit
+        simulation = Simulation.from_particles(case, positions, volumes, uniform(2))
+        velocity = simulation.primitives()[:, 1:3]
+        shifts[shifting_limit] = simulation.scheme.particle_velocity(simulation.state,
+                                                                     velocity) - velocity
+    speed = np.linalg.norm(velocity, axis=1)
+    capped = np.linalg.norm(shifts[limit], axis=1) / speed
+    free = np.linalg.norm(shifts[1e6], axis=1) / speed
+    assert capped.max() <= limit * (1 + 1e-12)
+    reached = free > limit
+    assert reached.any() and not reached.all()
+    assert np.allclose(capped[reached], limit, rtol=1e-12)
+    assert np.array_equal(shifts[limit][~reached], shifts[1e6][~reached])
+    cosine = np.sum(shifts[limit] * shifts[1e6], axis=1) / (capped * free * speed ** 2)
+    assert np.allclose(cosine[reached], 1.0, rtol=1e-12)
+
+
 @pytest.mark.parametrize("periodic", [True, False])
 def test_recomputed_volumes_keep_a_uniform_state_and_its_volumes_for_a_thousand_steps(
         tmp_path, periodic):
