@@ -3,6 +3,7 @@
     python tests/benchmarks/sod_shock.py                       # 200, 400, 800 particles
     python tests/benchmarks/sod_shock.py --counts 400 --times 0.1 0.2 0.3
     python tests/benchmarks/sod_shock.py --only 2 3 --volume recomputed
+    python tests/benchmarks/sod_shock.py --only 6 --areas corrected --pair-flux third-order
 
 For every configuration (geometry, form, motion, reconstruction, integrator) and
 particle count: the shock position at t (the point where the density falls through the
@@ -11,6 +12,8 @@ particles either side) minus the exact one, in particle spacings 1/N; the L1 err
 the density; the change of total energy and volume (the end particles are at rest, so
 the transmissive edges pass no energy); the steps. With several ``--times`` it also
 prints the shock speed between the first and the last against the exact one.
+``--areas`` and ``--pair-flux`` set those ``[scheme]`` keys of the MLS-WENO
+configurations (the third-order flux is refused with first order).
 """
 
 from __future__ import annotations
@@ -39,12 +42,15 @@ def shock_position(x, rho, post, right):
     return x[k] + (x[k + 1] - x[k]) * (rho[k] - middle) / (rho[k] - rho[k + 1])
 
 
-def run(count, t_end, configuration, output, volume="evolved"):
+def run(count, t_end, configuration, output, volume="evolved", areas="kernel",
+        pair_flux="midpoint"):
     from sphfv import Simulation
 
     geometry, form, motion, reconstruction, integrator = configuration
     scheme = ({"geometry": geometry, "motion": motion, "volume": volume}
-              | ({"form": form} if form else {}))
+              | ({"form": form} if form else {})
+              | ({"areas": areas, "pair_flux": pair_flux} if reconstruction == "mls-weno"
+                 else {}))
     simulation = Simulation.from_config({
         "case": {"name": "sod", "dx": 1.0 / count}, "scheme": scheme,
         "reconstruction": {"name": reconstruction} | (
@@ -76,6 +82,11 @@ def main() -> None:
                         help=f"indices of CONFIGURATIONS, 0..{len(CONFIGURATIONS) - 1}")
     parser.add_argument("--volume", choices=("evolved", "recomputed"), default="evolved",
                         help="[scheme] volume of every configuration")
+    parser.add_argument("--areas", choices=("kernel", "corrected"), default="kernel",
+                        help="[scheme] areas of the MLS-WENO configurations")
+    parser.add_argument("--pair-flux", choices=("midpoint", "third-order"),
+                        default="midpoint",
+                        help="[scheme] pair_flux of the MLS-WENO configurations")
     args = parser.parse_args()
     chosen = [CONFIGURATIONS[i] for i in args.only] if args.only else CONFIGURATIONS
     print(f"{'geometry':>8} {'form':>10} {'motion':>10} {'reconstruction':>14} "
@@ -85,8 +96,8 @@ def main() -> None:
         for configuration in chosen:
             geometry, form, motion, reconstruction, integrator = configuration
             for count in args.counts:
-                results = [run(count, t, configuration, output, args.volume)
-                           for t in args.times]
+                results = [run(count, t, configuration, output, args.volume, args.areas,
+                               args.pair_flux) for t in args.times]
                 for t, result in zip(args.times, results):
                     print(f"{geometry:>8} {form or '-':>10} {motion:>10} {reconstruction:>14} "
                           f"{integrator:>10} {count:>5} {t:5.2f} "
