@@ -95,7 +95,7 @@ class Vila(ReconstructingScheme):
         shifting: float = Field(2.0, gt=0.0, description="shifted motion: w_i = v_i - shifting "
                                 "h_i |v_i| grad C_i")
         shifting_repulsion: float = Field(0.2, ge=0.0, description="shifted motion: R of "
-                                          "Lind et al.'s close-pair term, grad C_i = sum_j V_i "
+                                          "Lind et al.'s close-pair term, grad C_i = sum_j V_j "
                                           "(1 + R (W_ij / W(dp_i))^4) grad W_ij, dp_i = V_i^(1/d)")
         shifting_limit: float = Field(0.1, gt=0.0, description="shifted motion: the "
                                       "shifting speed |w_i - v_i| is at most this fraction "
