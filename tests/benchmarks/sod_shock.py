@@ -8,10 +8,15 @@
 For every configuration (geometry, form, motion, reconstruction, integrator) and
 particle count: the shock position at t (the point where the density falls through the
 midpoint of the exact post-shock and right states, interpolated linearly between the
-particles either side) minus the exact one, in particle spacings 1/N; the L1 error of
+particles either side) minus the exact one, in particle spacings 1/N; the shock's
+position by mass (where a step from the exact post-shock to the right density would put
+it, holding the mass the particles hold between the middle of the exact plateau and the
+right end) minus the exact one, which a shock profile that changes shape does not move
+as it moves the midpoint crossing; the L1 error of
 the density; the change of total energy and volume (the end particles are at rest, so
 the transmissive edges pass no energy); the steps. With several ``--times`` it also
-prints the shock speed between the first and the last against the exact one.
+prints the shock speed between the first and the last against the exact one, from
+either position.
 ``--areas`` and ``--pair-flux`` set those ``[scheme]`` keys of the MLS-WENO
 configurations (the third-order flux is refused with first order).
 """
@@ -42,6 +47,19 @@ def shock_position(x, rho, post, right):
     return x[k] + (x[k + 1] - x[k]) * (rho[k] - middle) / (rho[k] - rho[k + 1])
 
 
+def mass_shock_position(x, volumes, rho, start, post, right):
+    """a + (M - right (b - a)) / (post - right): the step between ``post`` and ``right``
+    holding the mass M of the particles right of ``start``, from the left edge a of the
+    first to the right edge b of the last (edges half a volume from the particles)."""
+    order = np.argsort(x)
+    x, volumes, rho = x[order], volumes[order], rho[order]
+    window = x > start
+    a = x[window][0] - 0.5 * volumes[window][0]
+    b = x[-1] + 0.5 * volumes[-1]
+    mass = float(np.sum(volumes[window] * rho[window]))
+    return a + (mass - right * (b - a)) / (post - right)
+
+
 def run(count, t_end, configuration, output, volume="evolved", areas="kernel",
         pair_flux="midpoint"):
     from sphfv import Simulation
@@ -64,10 +82,14 @@ def run(count, t_end, configuration, output, volume="evolved", areas="kernel",
     fine = np.linspace(0.5, 1.0, 500001)[:, None]
     rho_fine = case.reference(equation, state.time, fine)["rho"]
     exact = float(fine[np.nonzero(rho_fine > 0.5 * (post + right))[0].max(), 0])
+    off_plateau = np.abs(rho_fine - post) > 1e-9 * post
+    contact = float(fine[off_plateau & (fine[:, 0] < exact), 0].max())
     rho = simulation.primitives()[:, 0]
     reference = case.reference(equation, state.time, state.positions)["rho"]
     energy = lambda s: float(np.sum(s.volumes * s.conserved[:, -1]))
     return {"shock": shock_position(state.positions[:, 0], rho, post, right), "exact": exact,
+            "mass shock": mass_shock_position(state.positions[:, 0], state.volumes, rho,
+                                              0.5 * (contact + exact), post, right),
             "L1": float(np.sum(state.volumes * np.abs(rho - reference))),
             "energy": energy(state) / energy(start) - 1.0,
             "volume": float(state.volumes.sum() / start.volumes.sum() - 1.0),
@@ -90,7 +112,7 @@ def main() -> None:
     args = parser.parse_args()
     chosen = [CONFIGURATIONS[i] for i in args.only] if args.only else CONFIGURATIONS
     print(f"{'geometry':>8} {'form':>10} {'motion':>10} {'reconstruction':>14} "
-          f"{'integrator':>10} {'N':>5} {'t':>5} {'shock-exact':>11} {'L1(rho)':>9} "
+          f"{'integrator':>10} {'N':>5} {'t':>5} {'shock-exact':>11} {'by mass':>10} {'L1(rho)':>9} "
           f"{'dE/E':>9} {'dV/V':>9} {'steps':>5}")
     with tempfile.TemporaryDirectory() as output:
         for configuration in chosen:
@@ -102,13 +124,15 @@ def main() -> None:
                     print(f"{geometry:>8} {form or '-':>10} {motion:>10} {reconstruction:>14} "
                           f"{integrator:>10} {count:>5} {t:5.2f} "
                           f"{(result['shock'] - result['exact']) * count:8.2f} dx "
+                          f"{(result['mass shock'] - result['exact']) * count:7.2f} dx "
                           f"{result['L1']:9.3e} {result['energy']:9.1e} {result['volume']:9.1e} "
                           f"{result['steps']:>5}", flush=True)
                 if len(results) > 1:
                     span = args.times[-1] - args.times[0]
-                    speed = (results[-1]["shock"] - results[0]["shock"]) / span
-                    exact = (results[-1]["exact"] - results[0]["exact"]) / span
-                    print(f"{'':>62} shock speed {speed:.4f} (exact {exact:.4f})", flush=True)
+                    speed, by_mass, exact = ((results[-1][k] - results[0][k]) / span
+                                             for k in ("shock", "mass shock", "exact"))
+                    print(f"{'':>62} shock speed {speed:.4f}, by mass {by_mass:.4f} "
+                          f"(exact {exact:.4f})", flush=True)
 
 
 if __name__ == "__main__":
