@@ -112,8 +112,8 @@ def main() -> None:
     args = parser.parse_args()
     chosen = [CONFIGURATIONS[i] for i in args.only] if args.only else CONFIGURATIONS
     print(f"{'geometry':>8} {'form':>10} {'motion':>10} {'reconstruction':>14} "
-          f"{'integrator':>10} {'N':>5} {'t':>5} {'shock-exact':>11} {'by mass':>10} {'L1(rho)':>9} "
-          f"{'dE/E':>9} {'dV/V':>9} {'steps':>5}")
+          f"{'integrator':>10} {'N':>5} {'t':>5} {'shock-exact':>11} {'by mass':>10} "
+          f"{'L1(rho)':>9} {'dE/E':>9} {'dV/V':>9} {'steps':>5}")
     with tempfile.TemporaryDirectory() as output:
         for configuration in chosen:
             geometry, form, motion, reconstruction, integrator = configuration
