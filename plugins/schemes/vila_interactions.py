@@ -34,6 +34,9 @@ TIME_STRIDE = 0
 # Bound per specialisation: subtract from each pair flux 1/6 of the second difference
 # of the flux function along the pair (docs/theory.md, "Third-order pair fluxes").
 SECOND_DIFFERENCE = False
+# The midpoint jump, relative to the variation between the particles, at which the
+# second difference is off (docs/theory.md, "pair_flux").
+SMOOTHNESS = 0.5
 # Bound per specialisation: wall images continue the liquid in hydrostatic balance
 # (``[scheme] wall_images = "hydrostatic"``; docs/theory.md, "Hydrostatic balance").
 HYDROSTATIC_IMAGES = False
@@ -165,20 +168,24 @@ def viscous_flux(fields, column, i, j, normal, r, viscosity, params, q_minus, w_
 @njit(cache=True)
 def second_difference(fields, column, i, j, direction, frame, motion, params,
                       q_minus, w_minus, q_plus, w_plus, scratch, out):
-    """``out = (H_i + H_j - H(q-) - H(q+)) / 6`` and the same of the interface speed
+    """``out = s (H_i + H_j - H(q-) - H(q+)) / 6`` and the same of the interface speed
     (returned): 1/6 of the second difference of the moving-frame flux ``H(q) = F(q).m -
     q w.m`` between the particles and the pair's midpoint states, which the midpoint
-    flux needs subtracted to be a third-order pair flux on a symmetric particle set."""
+    flux needs subtracted to be a third-order pair flux on a symmetric particle set,
+    times the pair's smoothness ``s = max(0, 1 - |rho+ - rho-| / (SMOOTHNESS D))``,
+    ``D = |rho_j - rho_i| + |rho- - rho_i| + |rho+ - rho_j|``, of the first conserved
+    variable (docs/theory.md, "pair_flux")."""
     nvar = out.shape[0]
     for v in range(nvar):
         out[v] = 0.0
+    density_minus, density_plus = q_minus[0], q_plus[0]
     # One call site per function for both particles: numba inlines a function's whole
     # tree at every call site, and compile time grows with the sites (docs/
     # performance.md, "What made the loops fast").
     for side in range(2):
         _moving_flux(q_minus if side == 0 else q_plus, w_minus if side == 0 else w_plus,
                      direction, frame, params, scratch, -1.0, out)
-    speed_i = speed_j = 0.0
+    speed_i = speed_j = density_i = density_j = 0.0
     for side in range(2):
         particle = np.uint64(i) if side == 0 else j
         q = q_minus if side == 0 else q_plus
@@ -190,11 +197,26 @@ def second_difference(fields, column, i, j, direction, frame, motion, params,
         _moving_flux(q, w, direction, speed, params, scratch, 1.0, out)
         if side == 0:
             speed_i = speed
+            density_i = q[0]
         else:
             speed_j = speed
+            density_j = q[0]
+    # Where the midpoint states jump by a sizeable part of the variation between the
+    # particles the data are not smooth and the second difference is no derivative: at a
+    # shock its frame terms, -(q_i - q_j)(w_i - w_j) / 12, carried mass across the front.
+    # The half-pair changes keep D away from zero at a smooth extremum.
+    jump = abs(density_plus - density_minus)
+    variation = (abs(density_j - density_i) + abs(density_minus - density_i)
+                 + abs(density_plus - density_j))
+    if jump <= 0.0:
+        smoothness = 1.0
+    elif jump >= SMOOTHNESS * variation:
+        smoothness = 0.0
+    else:
+        smoothness = 1.0 - jump / (SMOOTHNESS * variation)
     for v in range(nvar):
-        out[v] /= 6.0
-    return (speed_i + speed_j - 2.0 * frame) / 6.0
+        out[v] *= smoothness / 6.0
+    return smoothness * (speed_i + speed_j - 2.0 * frame) / 6.0
 
 
 @njit(cache=True)

@@ -61,27 +61,33 @@ def test_a_shear_wave_decays_at_the_viscous_rate_as_the_spacing_falls(tmp_path):
     assert errors[1] < 0.5 * errors[0]
 
 
-def viscous_rate(tmp_path, pair_flux):
-    """d(V q)/dt with viscosity 0.02 less d(V q)/dt with 0.01, at one state of a smooth
-    1D periodic gas (MLS-WENO M = 2): the stress of viscosity 0.01, since the rate is
-    affine in the viscosity, with one compiled pair loop per pair flux instead of two
-    (compilation is most of the test's time)."""
+def pair_rate(tmp_path, pair_flux, viscosity, primitives):
+    """d(V q)/dt (N, nvar) at one state of a 1D periodic gas of 32 particles (MLS-WENO
+    M = 2, HLLC), ``primitives`` a function of the positions (N,)."""
     count = 32
     positions = ((np.arange(count) + 0.5) / count)[:, None]
-    rates = []
-    for viscosity in (0.02, 0.01):
-        config = {"equation": {"name": "euler"}, "riemann": {"name": "hllc"},
-                  "scheme": {"viscosity": viscosity, "pair_flux": pair_flux},
-                  "reconstruction": {"name": "mls-weno", "order": 2},
-                  "integrator": {"name": "rk3", "t_end": 1.0},
-                  "domain": {"lower": [0.0], "upper": [1.0], "periodic": True},
-                  "output": {"directory": str(tmp_path / f"{pair_flux}-{viscosity}")}}
-        simulation = Simulation.from_particles(
-            config, positions, np.full(count, 1.0 / count),
-            {"rho": 1.0 + 0.1 * np.sin(2 * np.pi * positions[:, 0]),
-             "vx": 0.2 * np.cos(2 * np.pi * positions[:, 0]), "p": 1.0})
-        rates.append(simulation.scheme.rhs(simulation.state).extensive)
-    return rates[0] - rates[1]
+    config = {"equation": {"name": "euler"}, "riemann": {"name": "hllc"},
+              "scheme": {"viscosity": viscosity, "pair_flux": pair_flux},
+              "reconstruction": {"name": "mls-weno", "order": 2},
+              "integrator": {"name": "rk3", "t_end": 1.0},
+              "domain": {"lower": [0.0], "upper": [1.0], "periodic": True},
+              "output": {"directory": str(tmp_path / f"{pair_flux}-{viscosity}")}}
+    simulation = Simulation.from_particles(config, positions, np.full(count, 1.0 / count),
+                                           primitives(positions[:, 0]))
+    return simulation.scheme.rhs(simulation.state).extensive
+
+
+def smooth_gas(x):
+    return {"rho": 1.0 + 0.1 * np.sin(2 * np.pi * x), "vx": 0.2 * np.cos(2 * np.pi * x),
+            "p": 1.0}
+
+
+def viscous_rate(tmp_path, pair_flux):
+    """The rate with viscosity 0.02 less the rate with 0.01 of the smooth gas: the stress
+    of viscosity 0.01, since the rate is affine in the viscosity, with one compiled pair
+    loop per pair flux instead of two (compilation is most of the test's time)."""
+    return (pair_rate(tmp_path, pair_flux, 0.02, smooth_gas)
+            - pair_rate(tmp_path, pair_flux, 0.01, smooth_gas))
 
 
 def test_the_viscous_stress_adds_the_same_to_either_pair_flux(tmp_path):
@@ -91,6 +97,24 @@ def test_the_viscous_stress_adds_the_same_to_either_pair_flux(tmp_path):
     third, midpoint = viscous_rate(tmp_path, "third-order"), viscous_rate(tmp_path, "midpoint")
     assert np.abs(midpoint).max() > 1e-3
     np.testing.assert_allclose(third, midpoint, rtol=0.0, atol=1e-13)
+
+
+def test_across_a_compressive_step_the_third_order_flux_moves_what_the_midpoint_flux_does(
+        tmp_path):
+    # The third-order flux's correction is a second difference, off where the data are
+    # not smooth (docs/theory.md, "pair_flux"). Without that switch its frame terms,
+    # -(q_i - q_j)(w_i - w_j) / 12, moved mass across a step between particles that both
+    # move with the gas: the two rates were 0.0195 apart at the step (measured with the
+    # pair loop of bf472c7). In this file for its compiled loops: the viscous test's.
+    def step(x):
+        left = (x > 0.25) & (x < 0.75)
+        return {"rho": np.where(left, 1.0, 0.25), "vx": np.where(left, 0.5, 0.0), "p": 1.0}
+
+    third = pair_rate(tmp_path, "third-order", 0.01, step)
+    midpoint = pair_rate(tmp_path, "midpoint", 0.01, step)
+    assert np.abs(midpoint[:, 0]).max() > 0.05
+    np.testing.assert_allclose(third, midpoint, rtol=0.0,
+                               atol=1e-12 * np.abs(midpoint).max())
 
 
 CHANNEL_VISCOSITY = 0.1  # nu, with rho = 1
